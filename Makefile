@@ -1,0 +1,42 @@
+# bumpychute top-level Makefile. Every target installs what it needs (via `setup`).
+PY := .venv/bin/python
+SETUP_STAMP := .venv/.setup-done
+
+.PHONY: setup build test test-c test-py demo bench bench-hard bench-soft bench-continuum study clean
+
+setup: $(SETUP_STAMP)
+$(SETUP_STAMP): tools/setup.sh
+	@bash tools/setup.sh
+	@touch $@
+
+build: setup
+	@$(MAKE) -s -C ed_c
+
+test: build test-c test-py
+
+test-c: build
+	@$(MAKE) -s -C ed_c test
+
+test-py: build
+	@$(PY) -m pytest -q tests
+
+demo: build
+	@bash tools/demo.sh
+
+bench: bench-hard bench-soft bench-continuum
+
+bench-hard: build
+	@$(MAKE) -s -C ed_c bench
+
+bench-soft: setup
+	@$(PY) yade_scripts/bench_soft.py
+
+bench-continuum: setup
+	@$(PY) -m continuum.bench
+
+study: build
+	@bash tools/study.sh
+
+clean:
+	@$(MAKE) -s -C ed_c clean
+	rm -rf out bench-out

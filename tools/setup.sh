@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Installs what bumpychute needs on a Debian 12 machine; idempotent and quiet when already done.
+# Debian packages: YADE (runs on Debian's /usr/bin/python3), HDF5 for C, Debian's numerical Python.
+# A venv .venv with --system-site-packages so the same numpy/h5py serve YADE, pytest and analysis.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PKGS="yade libhdf5-dev pkg-config gcc make python3-numpy python3-scipy python3-h5py python3-matplotlib python3-pytest python3-venv"
+missing=()
+for p in $PKGS; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  SUDO=""; [ "$(id -u)" = 0 ] || SUDO=sudo
+  echo "setup: installing Debian packages: ${missing[*]}" >&2
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}" >/dev/null
+fi
+if [ ! -x .venv/bin/python ]; then
+  echo "setup: creating .venv from /usr/bin/python3 (with Debian's site-packages)" >&2
+  /usr/bin/python3 -m venv --system-site-packages .venv
+fi
+if ! .venv/bin/python -c "import fipy" 2>/dev/null; then
+  echo "setup: installing fipy into .venv" >&2
+  .venv/bin/pip install -q "fipy==4.0.3"
+fi
