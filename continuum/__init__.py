@@ -1,0 +1,14 @@
+"""Kinetic-theory continuum checker for steady chute flow (Tripathi & Khakhar 2010, Sec. IV).
+
+closures      constitutive relations (JR85, Jenkins 2007 dense extension, Garzo-Dufty 1999), Eq. 48
+balances      integrated momentum and energy balances, Eqs. 39-41, for strip or pointwise profiles
+bulk_balance  the bulk balance angle tan(theta) = sqrt(mu Gamma)/P
+eos           nu from P and T (Eq. 42 inverted)
+pressure_grid the solver's grid in the pressure coordinate
+wall_bc       base conditions: measured, Johnson-Jackson 1987
+newton        damped Newton with a banded finite-difference Jacobian
+solver        FiPy finite-volume discretisation of Eqs. 36-38 and the steady solve
+profile_io    profile files (docs/data-format.md §3)
+cli, plot     `python -m continuum solve`, and its PNG
+bench         `python -m continuum.bench`
+"""

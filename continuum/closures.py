@@ -1,0 +1,399 @@
+"""Kinetic-theory constitutive relations for smooth inelastic spheres (paper Sec. IV, Eqs. 42-48).
+
+Units m = d = g = 1, so the bulk density is rho = n = 6 nu / pi and T is the granular temperature
+per unit mass (T = <C^2>/3). Every function is vectorised over numpy arrays and raises
+`ClosureDomainError` for nu < 0, nu >= nu_max, T < 0 or e outside (0, 1].
+
+Three closures share one interface (`Closure`):
+
+* `JenkinsRichman1985` -- Eqs. 42-47 exactly, with the Carnahan-Starling G = nu g0.
+* `Jenkins2007` -- the dense extension used in Sec. V.E: G = c nu/(0.64 - nu) above nu = 0.49
+  and the 1/G terms of J and M (Eqs. 44, 46) dropped there; Gamma times the chain-length factor
+  d/L (L = d by default, or a user function L(nu, T)).
+* `GarzoDufty1999` -- Enskog theory for arbitrary e, first Sonine approximation, d = 3
+  (Garzo & Dufty, PRE 59, 5895 (1999), Sec. VII), written out in the class docstring.
+
+The heat flux of every closure is q = -kappa dT/dy - mu_q dn/dy; mu_q = 0 except for GD99.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+Array = NDArray[np.float64]
+
+SQRT_PI = math.sqrt(math.pi)
+NU_CLOSEST_PACKING = math.pi / (3.0 * math.sqrt(2.0))   # fcc, where the CS formula stops meaning anything
+NU_FREEZING = 0.49                                      # switch point of the dense extension
+NU_RANDOM_CLOSE = 0.64                                  # divergence of the dense G
+
+A_SIXTEEN = 16.0                                        # Eq. 48, a of Ref. [62]
+A_JENKINS_MANCINI = 4.0 * math.sqrt(6.0)                # Eq. 48, a of Ref. [61]
+
+
+class ClosureDomainError(ValueError):
+    """An input outside the closure's domain (nu, T or e)."""
+
+
+def a_hsiau_hunt(e: float) -> float:
+    """Eq. 48 constant of Refs. [41, 59, 60]: a = 8 (1 + e)."""
+    _check_e(e)
+    return 8.0 * (1.0 + e)
+
+
+def _check_e(e: float) -> None:
+    if not (0.0 < e <= 1.0) or not math.isfinite(e):
+        raise ClosureDomainError(f"restitution coefficient e = {e} is outside (0, 1]")
+
+
+def _as_nu(nu: ArrayLike, nu_max: float) -> Array:
+    a = np.asarray(nu, dtype=float)
+    if not np.all(np.isfinite(a)) or np.any(a < 0.0) or np.any(a >= nu_max):
+        bad = a[~(np.isfinite(a) & (a >= 0.0) & (a < nu_max))].ravel()[0]
+        raise ClosureDomainError(f"solids fraction nu = {bad} is outside [0, {nu_max})")
+    return a
+
+
+def _as_T(T: ArrayLike) -> Array:
+    a = np.asarray(T, dtype=float)
+    if not np.all(np.isfinite(a)) or np.any(a < 0.0):
+        bad = a[~(np.isfinite(a) & (a >= 0.0))].ravel()[0]
+        raise ClosureDomainError(f"granular temperature T = {bad} is negative or not finite")
+    return a
+
+
+def number_density(nu: ArrayLike) -> Array:
+    """n = rho = 6 nu / pi for d = m = 1."""
+    return 6.0 * np.asarray(nu, dtype=float) / math.pi
+
+
+def g0_carnahan_starling(nu: ArrayLike) -> Array:
+    """Carnahan-Starling contact value g0 = (1 - nu/2)/(1 - nu)^3 (so G = nu g0 of Eq. 42)."""
+    nu = np.asarray(nu, dtype=float)
+    return (1.0 - 0.5 * nu) / (1.0 - nu) ** 3
+
+
+def dg0_dnu_carnahan_starling(nu: ArrayLike) -> Array:
+    """d g0/d nu of the Carnahan-Starling form: (5/2 - nu)/(1 - nu)^4."""
+    nu = np.asarray(nu, dtype=float)
+    return (2.5 - nu) / (1.0 - nu) ** 4
+
+
+class Closure(Protocol):
+    name: str
+    e: float
+    nu_max: float
+
+    def G(self, nu: ArrayLike) -> Array: ...
+    def pressure(self, nu: ArrayLike, T: ArrayLike) -> Array: ...
+    def viscosity(self, nu: ArrayLike, T: ArrayLike) -> Array: ...
+    def conductivity(self, nu: ArrayLike, T: ArrayLike) -> Array: ...
+    def dissipation(self, nu: ArrayLike, T: ArrayLike) -> Array: ...
+    def density_gradient_coefficient(self, nu: ArrayLike, T: ArrayLike) -> Array: ...
+
+
+@dataclass(frozen=True)
+class JenkinsRichman1985:
+    """Jenkins & Richman (1985) as Eqs. 42-47 of the paper, with G = nu (1 - nu/2)/(1 - nu)^3."""
+
+    e: float
+    name: str = "jr85"
+    nu_max: float = NU_CLOSEST_PACKING
+
+    def __post_init__(self) -> None:
+        _check_e(self.e)
+
+    def G(self, nu: ArrayLike) -> Array:
+        nu = _as_nu(nu, self.nu_max)
+        return nu * g0_carnahan_starling(nu)
+
+    def J(self, nu: ArrayLike) -> Array:
+        """J = 1 + (pi/12) [1 + 5/(8G)]^2 (after Eq. 44); written with 1/G finite at nu = 0."""
+        nu = _as_nu(nu, self.nu_max)
+        G = self.G(nu)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return 1.0 + (math.pi / 12.0) * (1.0 + 5.0 / (8.0 * G)) ** 2
+
+    def M(self, nu: ArrayLike) -> Array:
+        """M = 1 + (9 pi/32) [1 + 5/(12G)]^2 (after Eq. 46)."""
+        nu = _as_nu(nu, self.nu_max)
+        G = self.G(nu)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return 1.0 + (9.0 * math.pi / 32.0) * (1.0 + 5.0 / (12.0 * G)) ** 2
+
+    def pressure(self, nu: ArrayLike, T: ArrayLike) -> Array:
+        """Eq. 42: P = rho (1 + 4G) T."""
+        nu, T = _as_nu(nu, self.nu_max), _as_T(T)
+        return number_density(nu) * (1.0 + 4.0 * self.G(nu)) * T
+
+    def viscosity(self, nu: ArrayLike, T: ArrayLike) -> Array:
+        """Eq. 44: mu = (8 J / 5 sqrt(pi)) rho d G T^(1/2).
+
+        rho G J stays finite as nu -> 0 (rho/G -> 6/pi), so the product is expanded:
+        rho G J = rho G (1 + pi/12) + (pi/12) rho (5/4 + 25/(64 G)).
+        """
+        nu, T = _as_nu(nu, self.nu_max), _as_T(T)
+        rho, G = number_density(nu), self.G(nu)
+        rho_over_G = (6.0 / math.pi) / g0_carnahan_starling(nu)
+        rGJ = rho * G * (1.0 + math.pi / 12.0) + (math.pi / 12.0) * (
+            1.25 * rho + (25.0 / 64.0) * rho_over_G)
+        return (8.0 / (5.0 * SQRT_PI)) * rGJ * np.sqrt(T)
+
+    def conductivity(self, nu: ArrayLike, T: ArrayLike) -> Array:
+        """Eq. 46: kappa = (4 M / sqrt(pi)) rho d G T^(1/2), expanded like `viscosity`."""
+        nu, T = _as_nu(nu, self.nu_max), _as_T(T)
+        rho, G = number_density(nu), self.G(nu)
+        rho_over_G = (6.0 / math.pi) / g0_carnahan_starling(nu)
+        c = 9.0 * math.pi / 32.0
+        rGM = rho * G * (1.0 + c) + c * ((5.0 / 6.0) * rho + (25.0 / 144.0) * rho_over_G)
+        return (4.0 / SQRT_PI) * rGM * np.sqrt(T)
+
+    def dissipation(self, nu: ArrayLike, T: ArrayLike) -> Array:
+        """Eq. 47: Gamma = (24/sqrt(pi)) (rho G / d) (1 - e) T^(3/2)."""
+        nu, T = _as_nu(nu, self.nu_max), _as_T(T)
+        return (24.0 / SQRT_PI) * number_density(nu) * self.G(nu) * (1.0 - self.e) * T ** 1.5
+
+    def density_gradient_coefficient(self, nu: ArrayLike, T: ArrayLike) -> Array:
+        """JR85 has no heat flux driven by dn/dy (nearly elastic theory): mu_q = 0."""
+        nu, T = _as_nu(nu, self.nu_max), _as_T(T)
+        return np.zeros(np.broadcast(nu, T).shape)
+
+
+def _unit_L(nu: Array, T: Array) -> Array:
+    return np.ones(np.broadcast(nu, T).shape)
+
+
+def torquato_coefficient(nu_f: float = NU_FREEZING, nu_c: float = NU_RANDOM_CLOSE) -> float:
+    """The c in G = c nu/(nu_c - nu) that makes G continuous with Carnahan-Starling at nu_f.
+
+    Torquato (1995): g0 = g0_CS(nu_f) (nu_c - nu_f)/(nu_c - nu); for nu_f = 0.49, nu_c = 0.64
+    c = 0.8537..., which the paper (Sec. V.E, Ref. [66]) prints rounded as 0.85.
+    """
+    return float(g0_carnahan_starling(nu_f) * (nu_c - nu_f))
+
+
+@dataclass(frozen=True)
+class Jenkins2007:
+    """Dense extension of Jenkins (2007), as described in Sec. V.E of the paper.
+
+    Below nu_f = 0.49: exactly JR85. Above: G = c nu/(0.64 - nu) and, in Eqs. 44 and 46, the terms
+    proportional to 1/G are dropped, i.e. J = 1 + pi/12 and M = 1 + 9 pi/32 (Eq. 42 has no 1/G
+    term, so P = rho (1 + 4G) T is kept and stays continuous and monotonic in nu). mu and kappa
+    therefore jump at nu_f, as in the published model. Gamma (Eq. 47) is multiplied by the
+    chain-length factor d/L, L = L(nu, T) (default L = d, as in the paper).
+
+    `dense_coefficient` c defaults to `torquato_coefficient()` (0.8537..., G continuous at 0.49);
+    pass 0.85 for the rounded value printed in the paper (G then jumps by -0.44 % at 0.49).
+    """
+
+    e: float
+    name: str = "jenkins2007"
+    nu_max: float = NU_RANDOM_CLOSE
+    dense_coefficient: float = torquato_coefficient()
+    chain_length: Callable[[Array, Array], Array] = _unit_L
+
+    def __post_init__(self) -> None:
+        _check_e(self.e)
+
+    def _jr(self) -> JenkinsRichman1985:
+        return JenkinsRichman1985(self.e)
+
+    def G(self, nu: ArrayLike) -> Array:
+        nu = _as_nu(nu, self.nu_max)
+        dense = nu > NU_FREEZING
+        with np.errstate(divide="ignore"):
+            return np.where(dense, self.dense_coefficient * nu / (NU_RANDOM_CLOSE - nu),
+                            nu * g0_carnahan_starling(nu))
+
+    def pressure(self, nu: ArrayLike, T: ArrayLike) -> Array:
+        """Eq. 42 with this G."""
+        nu, T = _as_nu(nu, self.nu_max), _as_T(T)
+        return number_density(nu) * (1.0 + 4.0 * self.G(nu)) * T
+
+    def viscosity(self, nu: ArrayLike, T: ArrayLike) -> Array:
+        """Eq. 44; above nu_f with J = 1 + pi/12."""
+        nu, T = _as_nu(nu, self.nu_max), _as_T(T)
+        dense = (8.0 / (5.0 * SQRT_PI)) * (1.0 + math.pi / 12.0) * number_density(nu) * self.G(nu)
+        return np.where(nu > NU_FREEZING, dense * np.sqrt(T),
+                        self._jr().viscosity(np.minimum(nu, NU_FREEZING), T))
+
+    def conductivity(self, nu: ArrayLike, T: ArrayLike) -> Array:
+        """Eq. 46; above nu_f with M = 1 + 9 pi/32."""
+        nu, T = _as_nu(nu, self.nu_max), _as_T(T)
+        dense = (4.0 / SQRT_PI) * (1.0 + 9.0 * math.pi / 32.0) * number_density(nu) * self.G(nu)
+        return np.where(nu > NU_FREEZING, dense * np.sqrt(T),
+                        self._jr().conductivity(np.minimum(nu, NU_FREEZING), T))
+
+    def dissipation(self, nu: ArrayLike, T: ArrayLike) -> Array:
+        """Eq. 47 with this G, times d/L."""
+        nu, T = _as_nu(nu, self.nu_max), _as_T(T)
+        L = np.asarray(self.chain_length(nu, T), dtype=float)
+        if np.any(~np.isfinite(L)) or np.any(L <= 0.0):
+            raise ClosureDomainError("chain length L(nu, T) must be positive and finite")
+        gam = (24.0 / SQRT_PI) * number_density(nu) * self.G(nu) * (1.0 - self.e) * T ** 1.5
+        return gam / L
+
+    def density_gradient_coefficient(self, nu: ArrayLike, T: ArrayLike) -> Array:
+        """mu_q = 0 as in JR85."""
+        nu, T = _as_nu(nu, self.nu_max), _as_T(T)
+        return np.zeros(np.broadcast(nu, T).shape)
+
+
+@dataclass(frozen=True)
+class GarzoDufty1999:
+    r"""Garzo & Dufty, PRE 59, 5895 (1999): Enskog, any e = alpha, first Sonine, d = 3.
+
+    phi = nu, chi = g0 (Carnahan-Starling), reduced units with eta0 = (5/16) sqrt(T/pi) (the
+    dilute elastic viscosity), kappa0 = (15/4) eta0, nu0 = n T/eta0 = (16/5) sqrt(pi) n sqrt(T).
+    GD99 Sec. VII (numbers as in their d = 3 expressions):
+
+      c*      = 32 (1-a)(1-2a^2) / (81 - 17a + 30a^2(1-a))           (kurtosis of the HCS)
+      zeta*   = (5/12) chi (1-a^2)(1 + 3c*/32)                       (cooling rate / nu0)
+      p*      = 1 + 2(1+a) phi chi,           P = n T p*
+      nu_eta* = chi (1 - (1-a)^2/4)(1 - c*/64)
+      gamma*  = (128/(5 pi)) phi^2 chi (1+a)(1 - c*/32)              (bulk viscosity / eta0)
+      eta_k*  = [1 - (2/5)(1+a)(1-3a) phi chi] / (nu_eta* - zeta*/2)
+      eta*    = eta_k* [1 + (4/5) phi chi (1+a)] + (3/5) gamma*,      mu = eta0 eta*
+      nu_k*   = (chi/3)(1+a)[1 + (33/16)(1-a) + ((19-3a)/1024) c*]
+      kap_k*  = (2/3)[1 + (1/2)(1+p*) c* + (3/5) phi chi (1+a)^2 (2a - 1 + ((1+a)/2 - 5/(3(1+a))) c*)]
+                / (nu_k* - 2 zeta*)
+      kap*    = kap_k* [1 + (6/5) phi chi (1+a)] + (256/(25 pi)) phi^2 chi (1+a)(1 + 7c*/32),
+                kappa = kappa0 kap*
+      mu_k*   = 2 [ (1 + phi dlnchi/dphi) zeta* kap_k*
+                    + (p*/3 + (2/3)(1+a) phi d(phi chi)/dphi) c*
+                    - (4/5) phi chi (1 + (phi/2) dlnchi/dphi)(1+a)(a(1-a) + (1/4)(4/3 + a(1-a)) c*) ]
+                / (2 nu_k* - 3 zeta*)
+      mu_q*   = mu_k* [1 + (6/5) phi chi (1+a)],  q = -kappa dT/dy - mu_q dn/dy,  mu_q = (T kappa0/n) mu_q*
+      Gamma   = (3/2) n T zeta0 = (3/2) n T nu0 zeta* = 2 sqrt(pi) n^2 chi (1-a^2)(1 + 3c*/32) T^(3/2)
+
+    The disputed factor in mu_k*: it multiplies zeta* kap_k* and comes from n d/dn acting on the
+    zeroth-order cooling rate, zeta0 ~ n chi(phi) T^(1/2) (Chapman-Enskog: the density-gradient
+    part of the first-order distribution is driven by the n-derivative of the Euler-order terms).
+    n d ln(n chi)/dn = 1 + phi d ln chi/d phi, so the log-derivative form is the consistent one;
+    the same argument gives (1 + (phi/2) dlnchi/dphi) in the last term, where chi is already
+    factored out. The form with d chi/d phi (as coded e.g. in MFIX's GD_99 routine) agrees only to
+    O(phi) (chi = 1 + 5 phi/2 + ...), i.e. it cannot be told apart in the dilute limit, and is
+    dimensionally the same only because chi is dimensionless; at phi = 0.5 it differs by a factor
+    chi ~ 6 in that term. `chi_derivative="d_chi"` selects it for comparison.
+
+    At a = 1: c* = zeta* = 0, mu_q = 0, Gamma = 0 and P, mu, kappa are the elastic Enskog values,
+    identical to Eqs. 42-46 (checked in tests/test_closures.py).
+    """
+
+    e: float
+    name: str = "gd99"
+    nu_max: float = NU_CLOSEST_PACKING
+    chi_derivative: str = "dln_chi"
+
+    def __post_init__(self) -> None:
+        _check_e(self.e)
+        if self.chi_derivative not in ("dln_chi", "d_chi"):
+            raise ClosureDomainError("chi_derivative must be 'dln_chi' or 'd_chi'")
+
+    # ---- reduced (dimensionless) coefficients, functions of phi only
+    @property
+    def c_star(self) -> float:
+        a = self.e
+        return 32.0 * (1.0 - a) * (1.0 - 2.0 * a * a) / (81.0 - 17.0 * a + 30.0 * a * a * (1.0 - a))
+
+    def G(self, nu: ArrayLike) -> Array:
+        nu = _as_nu(nu, self.nu_max)
+        return nu * g0_carnahan_starling(nu)
+
+    def _zeta_star(self, chi: Array) -> Array:
+        a = self.e
+        return (5.0 / 12.0) * chi * (1.0 - a * a) * (1.0 + 3.0 * self.c_star / 32.0)
+
+    def _p_star(self, phi: Array, chi: Array) -> Array:
+        return 1.0 + 2.0 * (1.0 + self.e) * phi * chi
+
+    def _kappa_k_star(self, phi: Array, chi: Array) -> tuple[Array, Array]:
+        a, c = self.e, self.c_star
+        nu_k = (chi / 3.0) * (1.0 + a) * (1.0 + (33.0 / 16.0) * (1.0 - a) + ((19.0 - 3.0 * a) / 1024.0) * c)
+        num = 1.0 + 0.5 * (1.0 + self._p_star(phi, chi)) * c + 0.6 * phi * chi * (1.0 + a) ** 2 * (
+            2.0 * a - 1.0 + (0.5 * (1.0 + a) - 5.0 / (3.0 * (1.0 + a))) * c)
+        return (2.0 / 3.0) * num / (nu_k - 2.0 * self._zeta_star(chi)), nu_k
+
+    def pressure(self, nu: ArrayLike, T: ArrayLike) -> Array:
+        """P = n T [1 + 2 (1 + e) nu chi] (GD99; = Eq. 42 at e = 1)."""
+        nu, T = _as_nu(nu, self.nu_max), _as_T(T)
+        return number_density(nu) * T * self._p_star(nu, g0_carnahan_starling(nu))
+
+    def viscosity(self, nu: ArrayLike, T: ArrayLike) -> Array:
+        """Shear viscosity eta = eta0 eta* (formulas in the class docstring)."""
+        phi, T = _as_nu(nu, self.nu_max), _as_T(T)
+        a, c, chi = self.e, self.c_star, g0_carnahan_starling(phi)
+        nu_eta = chi * (1.0 - 0.25 * (1.0 - a) ** 2) * (1.0 - c / 64.0)
+        gamma = (128.0 / (5.0 * math.pi)) * phi ** 2 * chi * (1.0 + a) * (1.0 - c / 32.0)
+        eta_k = (1.0 - 0.4 * (1.0 + a) * (1.0 - 3.0 * a) * phi * chi) / (nu_eta - 0.5 * self._zeta_star(chi))
+        eta = eta_k * (1.0 + 0.8 * phi * chi * (1.0 + a)) + 0.6 * gamma
+        return (5.0 / 16.0) * np.sqrt(T / math.pi) * eta
+
+    def conductivity(self, nu: ArrayLike, T: ArrayLike) -> Array:
+        """Thermal conductivity kappa = kappa0 kappa* (class docstring)."""
+        phi, T = _as_nu(nu, self.nu_max), _as_T(T)
+        a, c, chi = self.e, self.c_star, g0_carnahan_starling(phi)
+        kk, _ = self._kappa_k_star(phi, chi)
+        kap = kk * (1.0 + 1.2 * phi * chi * (1.0 + a)) + (256.0 / (25.0 * math.pi)) * phi ** 2 * chi * (
+            1.0 + a) * (1.0 + 7.0 * c / 32.0)
+        return (75.0 / 64.0) * np.sqrt(T / math.pi) * kap
+
+    def density_gradient_coefficient(self, nu: ArrayLike, T: ArrayLike) -> Array:
+        """mu_q in q = -kappa dT/dy - mu_q dn/dy (class docstring; 0 at e = 1)."""
+        phi, T = _as_nu(nu, self.nu_max), _as_T(T)
+        a, c, chi = self.e, self.c_star, g0_carnahan_starling(phi)
+        dchi = dg0_dnu_carnahan_starling(phi)
+        dln = phi * dchi / chi if self.chi_derivative == "dln_chi" else phi * dchi
+        kk, nu_k = self._kappa_k_star(phi, chi)
+        zeta = self._zeta_star(chi)
+        p = self._p_star(phi, chi)
+        num = ((1.0 + dln) * zeta * kk
+               + (p / 3.0 + (2.0 / 3.0) * (1.0 + a) * phi * (chi + phi * dchi)) * c
+               - 0.8 * phi * chi * (1.0 + 0.5 * dln) * (1.0 + a) * (a * (1.0 - a) + 0.25 * (4.0 / 3.0 + a * (1.0 - a)) * c))
+        mu_k = 2.0 * num / (2.0 * nu_k - 3.0 * zeta)
+        mu_star = mu_k * (1.0 + 1.2 * phi * chi * (1.0 + a))
+        kappa0 = (75.0 / 64.0) * np.sqrt(T / math.pi)
+        n = number_density(phi)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out = np.where(n > 0.0, T * kappa0 * mu_star / np.where(n > 0.0, n, 1.0), 0.0)
+        return out
+
+    def dissipation(self, nu: ArrayLike, T: ArrayLike) -> Array:
+        """Gamma = (3/2) n T zeta0 = 2 sqrt(pi) n^2 chi (1 - e^2)(1 + 3c*/32) T^(3/2)."""
+        phi, T = _as_nu(nu, self.nu_max), _as_T(T)
+        n, chi = number_density(phi), g0_carnahan_starling(phi)
+        return 2.0 * SQRT_PI * n * n * chi * (1.0 - self.e ** 2) * (1.0 + 3.0 * self.c_star / 32.0) * T ** 1.5
+
+
+CLOSURES = {"jr85": JenkinsRichman1985, "jenkins2007": Jenkins2007, "gd99": GarzoDufty1999}
+
+
+def get_closure(name: str, e: float, **options: object) -> Closure:
+    """The closure called `name` ("jr85", "jenkins2007", "gd99") for restitution coefficient e.
+
+    options go to the class (e.g. dense_coefficient=0.85 or chain_length=f for jenkins2007,
+    chi_derivative="d_chi" for gd99).
+    """
+    try:
+        cls = CLOSURES[name]
+    except KeyError:
+        raise ClosureDomainError(f"unknown closure {name!r}; choose one of {sorted(CLOSURES)}") from None
+    return cls(e, **options)  # type: ignore[arg-type]
+
+
+def diffusivity(nu: ArrayLike, T: ArrayLike, a: float, closure: Closure | None = None) -> Array:
+    """Self-diffusivity, Eq. 48: D = d (pi T)^(1/2) / (a G), G from `closure` (default JR85, e = 1
+    -- G does not depend on e). a: a_hsiau_hunt(e), A_SIXTEEN or A_JENKINS_MANCINI. Infinite at nu = 0.
+    """
+    if not (a > 0.0 and math.isfinite(a)):
+        raise ClosureDomainError(f"diffusivity constant a = {a} must be positive")
+    cl = closure if closure is not None else JenkinsRichman1985(1.0)
+    nu, T = _as_nu(nu, cl.nu_max), _as_T(T)
+    G = cl.G(nu)
+    with np.errstate(divide="ignore"):
+        return np.sqrt(math.pi * T) / (a * G)

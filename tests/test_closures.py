@@ -1,0 +1,136 @@
+"""Closures (continuum/closures.py): elastic limits, dilute limits, dense extension, scaling, domain."""
+
+import math
+
+import numpy as np
+import pytest
+
+from continuum.closures import (A_JENKINS_MANCINI, A_SIXTEEN, ClosureDomainError, GarzoDufty1999,
+                                JenkinsRichman1985, Jenkins2007, a_hsiau_hunt, diffusivity,
+                                g0_carnahan_starling, get_closure, torquato_coefficient)
+
+NU = np.linspace(0.01, 0.6, 60)
+
+
+@pytest.mark.parametrize("coef", ["pressure", "viscosity", "conductivity"])
+def test_gd99_elastic_limit_is_enskog_equal_to_jr85(coef):
+    gd, jr = get_closure("gd99", 1.0), get_closure("jr85", 1.0)
+    for T in (0.3, 2.0):
+        a, b = getattr(gd, coef)(NU, T), getattr(jr, coef)(NU, T)
+        assert np.max(np.abs(a - b) / np.abs(b)) < 1e-10
+
+
+def test_gd99_elastic_limit_has_no_dissipation_and_no_density_flux():
+    gd = GarzoDufty1999(1.0)
+    assert gd.c_star == 0.0
+    assert np.all(gd.dissipation(NU, 1.3) == 0.0)
+    assert np.max(np.abs(gd.density_gradient_coefficient(NU, 1.3))) < 1e-14
+
+
+def test_gd99_dissipation_matches_jr85_to_first_order_in_inelasticity():
+    # Gamma_GD / Gamma_JR = (1 + e)/2 (1 + 3c*/32) -> 1 + O(1 - e)
+    nu = NU[1:]
+    rel = []
+    for e in (0.99, 0.995):
+        g, j = GarzoDufty1999(e).dissipation(nu, 1.0), JenkinsRichman1985(e).dissipation(nu, 1.0)
+        rel.append(np.max(np.abs(g / j - 1.0)))
+    assert rel[1] < rel[0] < 0.02
+    assert rel[0] / rel[1] == pytest.approx(2.0, rel=0.05)
+
+
+def test_enskog_dilute_limits():
+    # mu -> (5/16) sqrt(T/pi), kappa -> (75/64) sqrt(T/pi) (Chapman-Enskog, first Sonine)
+    T = 0.7
+    for cl in (JenkinsRichman1985(0.9), GarzoDufty1999(1.0), Jenkins2007(0.9)):
+        assert cl.viscosity(0.0, T) == pytest.approx(5 / 16 * math.sqrt(T / math.pi), rel=1e-12)
+        assert cl.conductivity(0.0, T) == pytest.approx(75 / 64 * math.sqrt(T / math.pi), rel=1e-12)
+        assert cl.pressure(1e-9, T) / (6e-9 / math.pi) == pytest.approx(T, rel=1e-8)
+
+
+def test_carnahan_starling_limit_of_G():
+    # G = nu g0, g0_CS = 1 + 5/2 nu + 9/2 nu^2 + 7 nu^3 + ... (virial series of CS)
+    nu = np.array([1e-3, 2e-3, 4e-3])
+    G = JenkinsRichman1985(0.9).G(nu)
+    series = nu * (1 + 2.5 * nu + 4.5 * nu ** 2)
+    err = np.abs(G - series) / nu
+    assert np.all(err < 8 * nu ** 3)
+    assert err[2] / err[1] == pytest.approx(8.0, rel=0.05)  # next term is 7 nu^3
+
+
+def test_jenkins2007_dense_G_is_continuous_at_049():
+    cl = Jenkins2007(0.9)
+    lo, hi = cl.G(0.49), cl.G(0.49 + 1e-12)
+    assert abs(hi - lo) / lo < 1e-9
+    assert float(cl.G(0.55)) == pytest.approx(torquato_coefficient() * 0.55 / 0.09, rel=1e-14)
+    # the paper's rounded 0.85 leaves a jump of 0.85/0.85374 - 1 = -0.44 %
+    rounded = Jenkins2007(0.9, dense_coefficient=0.85)
+    jump = float(rounded.G(0.49 + 1e-12) / rounded.G(0.49) - 1.0)
+    assert jump == pytest.approx(0.85 / torquato_coefficient() - 1.0, abs=1e-9)
+    assert torquato_coefficient() == pytest.approx(float(g0_carnahan_starling(0.49)) * 0.15)
+
+
+def test_jenkins2007_drops_inverse_G_terms_above_049_and_keeps_jr85_below():
+    cl, jr = Jenkins2007(0.9), JenkinsRichman1985(0.9)
+    nu = np.array([0.1, 0.3, 0.48])
+    for c in ("pressure", "viscosity", "conductivity", "dissipation"):
+        assert np.allclose(getattr(cl, c)(nu, 0.4), getattr(jr, c)(nu, 0.4), rtol=1e-14)
+    nu, T = 0.56, 0.4
+    n, G = 6 * nu / math.pi, float(cl.G(nu))
+    assert cl.viscosity(nu, T) == pytest.approx(8 * (1 + math.pi / 12) / (5 * math.sqrt(math.pi)) * n * G * math.sqrt(T))
+    assert cl.conductivity(nu, T) == pytest.approx(4 * (1 + 9 * math.pi / 32) / math.sqrt(math.pi) * n * G * math.sqrt(T))
+    assert cl.pressure(nu, T) == pytest.approx(n * (1 + 4 * G) * T)
+
+
+def test_jenkins2007_chain_length_divides_dissipation():
+    base = Jenkins2007(0.9)
+    chained = Jenkins2007(0.9, chain_length=lambda nu, T: 1.0 + 10.0 * np.asarray(nu))
+    nu = np.array([0.2, 0.55])
+    assert np.allclose(chained.dissipation(nu, 0.5) * (1 + 10 * nu), base.dissipation(nu, 0.5), rtol=1e-14)
+    with pytest.raises(ClosureDomainError):
+        Jenkins2007(0.9, chain_length=lambda nu, T: 0.0 * nu).dissipation(0.3, 1.0)
+
+
+@pytest.mark.parametrize("name", ["jr85", "jenkins2007", "gd99"])
+def test_temperature_scaling_of_every_coefficient(name):
+    cl = get_closure(name, 0.8)
+    nu = np.array([0.05, 0.3, 0.55])
+    for coef, power in (("pressure", 1.0), ("viscosity", 0.5), ("conductivity", 0.5),
+                        ("dissipation", 1.5), ("density_gradient_coefficient", 1.5)):
+        a, b = getattr(cl, coef)(nu, 0.5), getattr(cl, coef)(nu, 2.0)
+        assert np.allclose(b, a * 4.0 ** power, rtol=1e-13, atol=1e-300), coef
+    assert np.allclose(diffusivity(nu, 2.0, A_SIXTEEN, cl), 2 * diffusivity(nu, 0.5, A_SIXTEEN, cl))
+
+
+def test_gd99_chi_derivative_forms_agree_only_to_first_order_in_nu():
+    # d ln chi vs d chi differ by phi chi'(1 - 1/chi) = O(phi^2): the difference of mu_q scales as phi^2
+    a, b = GarzoDufty1999(0.8), GarzoDufty1999(0.8, chi_derivative="d_chi")
+    phi = np.array([1e-3, 2e-3])
+    ma, mb = a.density_gradient_coefficient(phi, 1.0), b.density_gradient_coefficient(phi, 1.0)
+    d = np.abs(ma - mb) / np.abs(ma)
+    assert d[1] / d[0] == pytest.approx(4.0, rel=0.02)
+    dense = 0.5
+    ra = a.density_gradient_coefficient(dense, 1.0) / b.density_gradient_coefficient(dense, 1.0)
+    assert abs(ra - 1.0) > 0.1
+
+
+def test_diffusivity_constants_and_form():
+    assert a_hsiau_hunt(0.9) == pytest.approx(15.2)
+    assert A_JENKINS_MANCINI == pytest.approx(4 * math.sqrt(6))
+    nu, T = 0.3, 0.8
+    G = float(JenkinsRichman1985(1.0).G(nu))
+    assert diffusivity(nu, T, 16.0) == pytest.approx(math.sqrt(math.pi * T) / (16.0 * G))
+    with pytest.raises(ClosureDomainError):
+        diffusivity(nu, T, 0.0)
+
+
+@pytest.mark.parametrize("name", ["jr85", "jenkins2007", "gd99"])
+def test_inputs_outside_the_domain_raise(name):
+    cl = get_closure(name, 0.9)
+    for nu, T in ((-0.01, 1.0), (cl.nu_max, 1.0), (0.3, -1.0), (np.nan, 1.0)):
+        with pytest.raises(ClosureDomainError):
+            cl.pressure(nu, T)
+    for e in (0.0, 1.1, -0.5):
+        with pytest.raises(ClosureDomainError):
+            get_closure(name, e)
+    with pytest.raises(ClosureDomainError):
+        get_closure("lun84", 0.9)

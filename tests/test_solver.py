@@ -1,0 +1,231 @@
+"""The steady chute solver (continuum/solver.py): order of accuracy, an independent BVP solver,
+the balances of Eqs. 36-41, hold-up, the bulk balance angle, truncation, failure, and the CLI."""
+
+import math
+
+import h5py
+import numpy as np
+import pytest
+from scipy.integrate import solve_bvp
+
+from continuum.balances import heat_flux_balance, holdup, pressure_balance, shear_stress_balance
+from continuum.bulk_balance import bulk_densities
+from continuum.cli import main
+from continuum.closures import get_closure
+from continuum.eos import density_from_pressure
+from continuum.solver import ChuteDiscretisation, ChuteProblem, NoSteadySolution, solve_chute
+from continuum.wall_bc import JohnsonJackson1987, MeasuredBase
+
+THETA, E, HOLDUP = 14.5, 0.9, 9.72
+
+
+def _problem(n_cells, base=None, closure="jr85", theta=THETA, holdup_=HOLDUP):
+    return ChuteProblem(theta, holdup_, get_closure(closure, E), base or MeasuredBase(1.0, T=0.5),
+                        n_cells=n_cells)
+
+
+# ---------------------------------------------------------------- manufactured solution
+def _manufactured(problem):
+    """T_ex(P) with zero slope at the free surface, and the source making it exact."""
+    cl, c, t = problem.closure, math.cos(math.radians(problem.theta_deg)), math.tan(math.radians(problem.theta_deg))
+    P0 = problem.p_top_ratio * problem.p_base
+    L = problem.p_base - P0
+
+    def T_ex(P):
+        s = (P - P0) / L
+        return 0.25 + 0.3 * s ** 2 - 0.05 * s ** 3
+
+    def dT_ex(P):
+        s = (P - P0) / L
+        return (0.6 * s - 0.15 * s ** 2) / L
+
+    def q_ex(P):
+        T = T_ex(P)
+        nu = density_from_pressure(cl, P, T)
+        return c * (6 * nu / math.pi) * cl.conductivity(nu, T) * dT_ex(P)
+
+    def source(P):
+        h = 1e-4 * P
+        dq = (q_ex(P + h) - q_ex(P - h)) / (2 * h)
+        T = T_ex(P)
+        nu = density_from_pressure(cl, P, T)
+        L_ex = (6 * nu / math.pi) * c * dq + (P * t) ** 2 / cl.viscosity(nu, T) - cl.dissipation(nu, T)
+        return -L_ex
+
+    return T_ex, q_ex, source
+
+
+@pytest.mark.parametrize("wall", ["temperature", "flux"])
+def test_manufactured_solution_converges_at_second_order(wall):
+    # profile error and wall error (the wall flux for a given T_b, the wall T for a given flux)
+    errors, wall_errors = [], []
+    for n in (50, 100, 200):
+        pb = _problem(n)
+        T_ex, q_ex, source = _manufactured(pb)
+        q_wall = float(q_ex(np.array(pb.p_base)))
+        base = (MeasuredBase(0.0, T=float(T_ex(pb.p_base))) if wall == "temperature"
+                else MeasuredBase(0.0, q=q_wall))
+        pb = _problem(n, base)
+        disc = ChuteDiscretisation(pb)
+        sol = solve_chute(pb, initial=(disc.P, 1.1 * T_ex(disc.P)), extra_source=source)
+        errors.append(np.max(np.abs(sol.T - T_ex(sol.P))) / 0.5)
+        wall_errors.append(abs(sol.q_base - q_wall) / abs(q_wall) if wall == "temperature"
+                           else abs(sol.T_base - float(T_ex(pb.p_base))) / 0.5)
+    for errs in (errors, wall_errors):
+        order = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+        assert np.all(order > 1.8) and np.all(order < 2.4), (errs, order)
+
+
+# ---------------------------------------------------------------- independent cross-check
+def test_agrees_with_scipy_solve_bvp():
+    pb = _problem(800)
+    sol = solve_chute(pb)
+    cl = pb.closure
+    c, t = math.cos(math.radians(THETA)), math.tan(math.radians(THETA))
+    disc = ChuteDiscretisation(pb)
+    grid = disc.grid
+
+    def rhs(w, Y):      # Y = [ln T, q_y] as functions of w (the grid's mapping of P)
+        P = grid_P(w)
+        T = np.exp(Y[0])
+        nu = density_from_pressure(cl, P, T)
+        n = 6 * nu / math.pi
+        dPdw = grid.dP_dw(P)
+        dlnT = Y[1] / (c * n * cl.conductivity(nu, T) * T) * dPdw
+        dq = (cl.dissipation(nu, T) - (P * t) ** 2 / cl.viscosity(nu, T)) / (n * c) * dPdw
+        return np.vstack([dlnT, dq])
+
+    def grid_P(w):
+        from scipy.special import lambertw
+        return grid.p_scale * np.real(lambertw(np.exp(w - math.log(grid.p_scale))))
+
+    def bc(Ya, Yb):
+        return np.array([Ya[1], Yb[0] - math.log(0.5)])
+
+    P_nodes = sol.P[::-1]
+    w = grid.w(P_nodes)
+    w[0] = grid.w(np.array(grid.faces[0]))
+    guess = np.vstack([np.log(sol.T[::-1]), sol.q_y[::-1]])
+    guess[1, 0] = 0.0
+    ref = solve_bvp(rhs, bc, w, guess, tol=1e-8, max_nodes=200000)
+    assert ref.success, ref.message
+    T_ref = np.exp(ref.sol(grid.w(sol.P[1:]))[0])
+    assert np.max(np.abs(sol.T[1:] - T_ref) / T_ref) < 1e-3
+
+
+# ---------------------------------------------------------------- balances and hold-up
+def test_solution_satisfies_integrated_balances_and_holdup():
+    errs = []
+    for n in (200, 400):
+        sol = solve_chute(_problem(n))
+        m = sol.nu > 0.01
+        tau = shear_stress_balance(sol.y, sol.n, THETA, kind="pointwise")
+        P = pressure_balance(sol.y, sol.n, THETA, kind="pointwise")
+        q = heat_flux_balance(sol.y, sol.tau_xy, sol.vx, sol.Gamma, kind="pointwise")
+        errs.append([np.max(np.abs(tau - sol.tau_xy)[m]) / abs(sol.tau_xy[0]),
+                     np.max(np.abs(P - sol.P)[m]) / sol.P[0],
+                     np.max(np.abs(q - sol.q_y)[m]) / abs(sol.q_y[0])])
+    errs = np.array(errs)
+    assert np.all(errs[1] < 2e-4)
+    assert np.all(errs[0] / errs[1] > 3.5)          # discretisation error, second order
+    fine = solve_chute(_problem(1600))
+    assert abs(holdup(fine.y, fine.n, kind="pointwise") - HOLDUP) / HOLDUP < 1e-6
+    assert fine.residual < 1e-10 and fine.branch == "dense"
+
+
+def test_bulk_balance_angle_where_conduction_vanishes():
+    # adiabatic base: q_y = 0 at both ends, so the conduction term changes sign inside the layer;
+    # there shear work = dissipation and tan(theta) = sqrt(mu Gamma)/P must hold (Eqs. 39-47)
+    theta = 16.5
+    pb = _problem(400, MeasuredBase(1.0, q=0.0), theta=theta, holdup_=20.0)
+    sol = solve_chute(pb)
+    imbalance = (sol.P * math.tan(math.radians(theta))) ** 2 / sol.mu - sol.Gamma
+    k = np.nonzero(np.sign(imbalance[1:]) != np.sign(imbalance[:-1]))[0]
+    assert k.size >= 1
+    t = imbalance[k[0]] / (imbalance[k[0]] - imbalance[k[0] + 1])
+    nu_core = sol.nu[k[0]] + t * (sol.nu[k[0] + 1] - sol.nu[k[0]])
+    dense_root = bulk_densities(pb.closure, theta)[-1]
+    assert nu_core == pytest.approx(dense_root, rel=1e-4)
+
+
+def test_atmosphere_truncation_does_not_change_the_result():
+    a = solve_chute(_problem(400))
+    pb = ChuteProblem(THETA, HOLDUP, get_closure("jr85", E), MeasuredBase(1.0, T=0.5), n_cells=460,
+                      p_top_ratio=1e-12)
+    b = solve_chute(pb)
+    assert b.surface_height == pytest.approx(a.surface_height, abs=2e-4)
+    assert b.vx[-1] == pytest.approx(a.vx[-1], rel=1e-4)
+
+
+@pytest.mark.parametrize("closure", ["jenkins2007", "gd99"])
+def test_other_closures_converge_on_the_dense_branch(closure):
+    sol = solve_chute(_problem(200, closure=closure))
+    assert sol.branch == "dense" and sol.residual < 1e-10
+    assert 0.45 < sol.nu.max() < 0.64
+
+
+def test_johnson_jackson_wall_satisfies_its_own_law():
+    base = JohnsonJackson1987(0.3, E)
+    sol = solve_chute(_problem(200, base))
+    G_b = float(get_closure("jr85", E).G(sol.nu[0]))
+    shear = HOLDUP * math.sin(math.radians(THETA))
+    assert sol.slip == pytest.approx(base.slip_velocity(G_b, sol.T_base, shear), rel=1e-12)
+    assert sol.q_base == pytest.approx(base.wall_flux(G_b, sol.T_base, shear), rel=1e-8)
+
+
+def test_no_steady_solution_above_the_window():
+    with pytest.raises(NoSteadySolution):
+        solve_chute(_problem(100, theta=30.0))
+
+
+# ---------------------------------------------------------------- CLI
+def test_cli_writes_the_profile_schema(tmp_path):
+    out = tmp_path / "c.h5"
+    rc = main(["solve", "--theta", "14.5", "--e", "0.9", "--holdup", "9.72", "--closure", "jr85",
+               "--base-bc", "measured", "--base-slip", "1.0", "--base-T", "0.5", "--cells", "100",
+               "-o", str(out)])
+    assert rc == 0
+    with h5py.File(out) as f:
+        assert f.attrs["model"] == "continuum" and f.attrs["schema_version"] == 1
+        assert f.attrs["converged"] == 1 and f.attrs["complete"] == 1
+        g = f["profiles/fine"]
+        assert g.attrs["kind"] == "pointwise"
+        y = g["y"][()]
+        assert y[0] == 1.0 and np.all(np.diff(y) > 0)
+        for name in ("nu", "n", "vx", "T", "P", "tau_xy", "q_y", "Gamma"):
+            assert g[name].shape == y.shape
+        assert np.all(g["tau_xy"][()] <= 0.0)
+        assert g["vx"][0] == pytest.approx(1.0) and g["T"][0] == pytest.approx(0.5)
+
+
+def test_cli_from_profile_takes_the_first_coarse_strip(tmp_path):
+    prof = tmp_path / "hard.h5"
+    y = np.arange(0.5, 30.0, 1.0)
+    with h5py.File(prof, "w") as f:
+        f.attrs.update({"schema_version": 1, "model": "hard", "theta_deg": 14.5, "e": 0.9,
+                        "holdup": 9.72})
+        g = f.create_group("profiles/coarse")
+        g.attrs["dy"] = 1.0
+        g["y"] = y
+        g["n"] = np.where(y < 12, 0.9, 0.0)
+        g["vx"] = 0.8 + 0.1 * y
+        g["T"] = np.where(y == 1.5, 0.45, 0.3)
+        g["q_y"] = np.zeros_like(y)
+    out = tmp_path / "c.h5"
+    assert main(["solve", "--from-profile", str(prof), "--cells", "100", "-o", str(out)]) == 0
+    with h5py.File(out) as f:
+        assert f.attrs["base_slip"] == pytest.approx(0.95)
+        assert f.attrs["base_T"] == pytest.approx(0.45)
+
+
+def test_cli_bad_input_leaves_no_file(tmp_path, capsys):
+    out = tmp_path / "c.h5"
+    assert main(["solve", "--theta", "14.5", "--e", "1.5", "--holdup", "9.72", "--base-slip", "1",
+                 "--base-T", "0.5", "-o", str(out)]) != 0
+    assert main(["solve", "--theta", "30", "--e", "0.9", "--holdup", "9.72", "--base-slip", "1",
+                 "--base-T", "0.5", "--cells", "60", "-o", str(out)]) != 0
+    assert main(["solve", "--theta", "14.5", "--e", "0.9", "--holdup", "9.72", "--base-slip", "1",
+                 "-o", str(out)]) != 0
+    assert not out.exists()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 3 and all(line.startswith("continuum: error:") for line in err)
