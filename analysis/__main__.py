@@ -1,0 +1,88 @@
+"""Command line: `python -m analysis profiles RUN.h5 -o PROF.h5` and
+`python -m analysis report PROF.h5 [PROF.h5 ...] -o REPORT_DIR`."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from .errors import AnalysisError
+
+UNITS = ("Units are the paper's (Tripathi & Khakhar 2010, Table I): m = d = g = 1, so lengths in "
+         "particle diameters d, times in √(d/g), velocities in √(gd), stresses in mg/d², heat flux "
+         "in m g^{3/2} d^{-3/2}, dissipation in m g^{3/2} d^{-5/2}, k in mg/d. Files follow "
+         "docs/data-format.md (schema_version 1).")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m analysis", description="bumpychute analysis. " + UNITS)
+    sub = p.add_subparsers(dest="command", required=True)
+    pr = sub.add_parser("profiles", help="soft run file (§2) → profile file (§3)",
+                        description="Compute the §3 profile file of a soft run: strips of 0.1 d and "
+                        "1 d from y = 0 to --y-top, block means and standard errors over --n-blocks "
+                        "equal time blocks of [t_avg_start, t_end], /timeseries and /diffusion. " + UNITS)
+    pr.add_argument("run", help="soft run file written by yade_scripts/chute.py")
+    pr.add_argument("-o", "--output", required=True, help="profile file to write (HDF5)")
+    pr.add_argument("--n-blocks", type=int, default=5, help="time blocks for the standard errors (default 5)")
+    pr.add_argument("--y-top", type=float, default=None,
+                    help="top of the strips in d, an integer (default ceil(2.5·layers))")
+    rp = sub.add_parser("report", help="profile files → REPORT_DIR/index.html + PNG figures",
+                        description="Validation report from any mix of hard, soft and continuum "
+                        "profile files: Figs. 4–17 of the paper where inputs exist, each with numbers "
+                        "(max and RMS relative deviation over the bulk, error-bar verdict). " + UNITS)
+    rp.add_argument("profiles", nargs="+", help="profile files (§3)")
+    rp.add_argument("-o", "--output", required=True, help="report directory (replaced when complete)")
+    rp.add_argument("--msd-fit-window", type=float, nargs=2, default=(1.0, 5.0), metavar=("T_MIN", "T_MAX"),
+                    help="lag window in √(d/g) for D_yy = ½ slope of the MSD (default 1 5)")
+    rp.add_argument("--steady-tol", type=float, default=0.1,
+                    help="relative KE change over the judged window still called steady (default 0.1)")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        if args.command == "profiles":
+            from .profiles import profiles_from_run
+            from .schema import read_run, write_profile
+
+            if args.n_blocks < 2:
+                raise AnalysisError("--n-blocks must be at least 2 for a standard error")
+            if args.y_top is not None and (args.y_top <= 0 or args.y_top != int(args.y_top)):
+                raise AnalysisError(f"--y-top {args.y_top} must be a positive integer number of diameters")
+            out_dir = os.path.dirname(os.path.abspath(args.output))
+            if not os.access(out_dir, os.W_OK):
+                raise AnalysisError(f"{args.output}: directory {out_dir} is not writable")
+            run = read_run(args.run)
+            prof = profiles_from_run(run, n_blocks=args.n_blocks, y_top=args.y_top)
+            write_profile(args.output, prof)
+            above = prof.attrs["fraction_above_y_top"]
+            if above > 0:
+                print(f"analysis: warning: {above:.2%} of the sphere samples lie above y_top and are not in "
+                      "any strip", file=sys.stderr)
+            if not prof.attrs["complete"]:
+                print(f"analysis: warning: {args.run} is not marked complete; profile written with complete = 0",
+                      file=sys.stderr)
+            print(f"{args.output}: {prof.attrs['n_frames']} frames, {args.n_blocks} blocks, "
+                  f"surface height {prof.attrs['surface_height']:g}, contacts per volume "
+                  f"{prof.attrs['contacts_per_volume_mean']:.4g}")
+        else:
+            from .report import build_report
+
+            lo, hi = args.msd_fit_window
+            if not 0 <= lo < hi:
+                raise AnalysisError(f"--msd-fit-window {lo} {hi}: need 0 ≤ T_MIN < T_MAX")
+            ids = build_report(args.profiles, args.output, (lo, hi), args.steady_tol)
+            print(f"report: {os.path.join(args.output, 'index.html')} ({len(ids)} sections)")
+    except AnalysisError as exc:
+        print(f"analysis: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"analysis: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,111 @@
+"""Run file → profile file (analysis/profiles.py): strip sums against unbinned totals, on a
+synthetic run with geometric contacts and on the short real soft run (fixture `soft_run_file`)."""
+
+import numpy as np
+import pytest
+
+from analysis.blocks import block_of_time
+from analysis.contact_sums import whole_cell_virial
+from analysis.profiles import contacts_from_run, profiles_from_run, surface_height
+from analysis.schema import PROFILE_FIELDS, read_run
+from analysis.synthetic_run import synthetic_chute_run
+
+
+@pytest.fixture(scope="module")
+def synthetic_run(tmp_path_factory):
+    path = tmp_path_factory.mktemp("prof") / "run.h5"
+    synthetic_chute_run(path, n_frames=15, n=80, height=4.0)
+    return read_run(path)
+
+
+def per_block_virial(run, n_blocks):
+    """Mean over blocks of the block-mean whole-cell virial / (lx lz): what Σ σ^c dy must equal."""
+    a = run.attrs
+    b = block_of_time(run.t, float(a["t_avg_start"]), float(a["t_end"]), n_blocks, tol=float(a["dt"]))
+    vals = []
+    for k in range(n_blocks):
+        frames = np.flatnonzero(b == k)
+        c, _ = contacts_from_run(run, frames)
+        vals.append(whole_cell_virial(c) / frames.size)
+    return np.mean(vals, axis=0) / (float(a["lx"]) * float(a["lz"]))
+
+
+def check_sigma_c_sums(run):
+    prof = profiles_from_run(run)
+    fine, coarse = prof.groups["fine"], prof.groups["coarse"]
+    s_fine = (fine.data["sigma_c"] * fine.attrs["dy"]).sum(axis=0)
+    s_coarse = (coarse.data["sigma_c"] * coarse.attrs["dy"]).sum(axis=0)
+    virial = per_block_virial(run, 5)
+    scale = np.abs(virial).max()
+    assert scale > 0
+    np.testing.assert_allclose(s_fine, s_coarse, rtol=0, atol=1e-10 * scale)
+    np.testing.assert_allclose(s_fine, virial, rtol=0, atol=1e-10 * scale)
+    # and strip by strip: ten fine strips make one coarse strip
+    ten = (fine.data["sigma_c"].reshape(-1, 10, 3, 3) * 0.1).sum(axis=1)
+    np.testing.assert_allclose(ten, coarse.data["sigma_c"], rtol=0, atol=1e-10 * scale)
+    return prof
+
+
+def test_sigma_c_sums_synthetic(synthetic_run):
+    check_sigma_c_sums(synthetic_run)
+
+
+def test_sigma_c_sums_real_soft_run(request):
+    try:
+        path = request.getfixturevalue("soft_run_file")
+    except pytest.FixtureLookupError:
+        pytest.skip("fixture soft_run_file (tests/conftest.py, soft-model engineer) not available yet")
+    prof = check_sigma_c_sums(read_run(path))
+    assert prof.attrs["contacts_per_volume_mean"] > 0
+    for g in prof.groups.values():
+        for name in PROFILE_FIELDS:
+            assert name in g.data and name + "_err" in g.data and name in g.blocks, name
+        assert g.blocks["sigma"].shape == (5, g.data["y"].size, 3, 3)
+
+
+def test_number_and_volume_integrals(synthetic_run):
+    prof = profiles_from_run(synthetic_run)
+    a = synthetic_run.attrs
+    na = a["n_flow"] / (a["lx"] * a["lz"])
+    for g in prof.groups.values():
+        dy = g.attrs["dy"]
+        assert g.data["n"].sum() * dy == pytest.approx(na, rel=1e-12)
+        assert g.data["nu"].sum() * dy == pytest.approx(na * np.pi / 6, rel=1e-12)
+        assert np.all(g.data["n_err"][g.data["n"] == 0] == 0)
+    # Γ and contacts per volume integrate to the per-area totals of Eq. 34 and the contact count
+    run = synthetic_run
+    c, counts = contacts_from_run(run, np.arange(run.t.size))
+    total_gamma = (a["gamma"] * c.meff * c.vn**2).sum() / run.t.size / (a["lx"] * a["lz"])
+    fine = prof.groups["fine"]
+    assert (fine.data["Gamma"] * 0.1).sum() == pytest.approx(total_gamma, rel=1e-10)
+    assert (fine.data["contacts_per_volume"] * 0.1).sum() == pytest.approx(
+        counts.mean() / (a["lx"] * a["lz"]), rel=1e-10)
+
+
+def test_value_is_mean_of_blocks_and_err_their_standard_error(synthetic_run):
+    g = profiles_from_run(synthetic_run).groups["coarse"]
+    for name in ("n", "P", "q_y", "sigma_c"):
+        b = g.blocks[name]
+        np.testing.assert_allclose(g.data[name], b.mean(axis=0), rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(g.data[name + "_err"], b.std(axis=0, ddof=1) / np.sqrt(5), rtol=1e-10, atol=1e-14)
+    np.testing.assert_allclose(g.data["P"], np.trace(g.data["sigma"], axis1=1, axis2=2) / 3)
+    np.testing.assert_allclose(g.data["tau_xy"], g.data["sigma"][:, 0, 1])
+
+
+def test_surface_height_rule():
+    y = np.arange(0.5, 10.0, 1.0)
+    nu = np.array([0.3, 0.5, 0.45, 0.4, 0.2, 0.05, 0.005, 0.0, 0.0, 0.0])
+    assert surface_height(y, nu) == 6.5
+
+
+def test_chunked_processing_gives_the_same_profiles(synthetic_run):
+    from analysis.blocks import block_of_time
+    from analysis.profiles import strip_profiles
+
+    run = synthetic_run
+    b = block_of_time(run.t, 0.0, float(run.attrs["t_end"]), 5)
+    frames = np.flatnonzero(b >= 0)
+    one = strip_profiles(run, frames, b[frames], 0.1, 10.0, 5, chunk=1000)
+    many = strip_profiles(run, frames, b[frames], 0.1, 10.0, 5, chunk=4)
+    for k, v in one.data.items():
+        np.testing.assert_allclose(many.data[k], v, rtol=1e-10, atol=1e-13, equal_nan=True)  # summation order
