@@ -1,0 +1,32 @@
+# ed_c: event-driven hard-sphere chute.  make [all] | test | bench | clean
+CC      ?= gcc
+CFLAGS  := -std=c11 -O2 -Wall -Wextra -Werror -fno-math-errno
+H5FLAGS := $(shell pkg-config --cflags --libs hdf5 2>/dev/null || echo -I/usr/include/hdf5/serial -L/usr/lib/x86_64-linux-gnu/hdf5/serial -lhdf5)
+B       := build
+CORE    := roots.c sim.c meas.c
+HDR     := ed.h run.h
+
+.PHONY: all test bench clean
+all: edchute
+
+$(B):
+	@mkdir -p $(B)
+
+edchute: $(CORE) h5out.c main.c $(HDR) | $(B)
+	$(CC) $(CFLAGS) -o $@ $(CORE) h5out.c main.c $(H5FLAGS) -lm
+
+$(B)/test_edchute: $(CORE) test_edchute.c $(HDR) | $(B)
+	$(CC) $(CFLAGS) -o $@ $(CORE) test_edchute.c -lm
+
+$(B)/test_edchute_san: $(CORE) test_edchute.c $(HDR) | $(B)
+	$(CC) $(CFLAGS) -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -o $@ $(CORE) test_edchute.c -lm
+
+test: edchute $(B)/test_edchute $(B)/test_edchute_san
+	@./$(B)/test_edchute
+	@./$(B)/test_edchute_san --quick
+
+bench: edchute
+	@bash bench.sh
+
+clean:
+	rm -rf $(B) edchute

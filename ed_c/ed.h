@@ -1,0 +1,152 @@
+/* edchute: event-driven hard-sphere chute / box (see docs/data-format.md and --help).
+ * Units m = d = g = 1; x flow, y normal to the base, z neutral. */
+#ifndef ED_H
+#define ED_H
+#include <stdint.h>
+#include <stddef.h>
+#include <math.h>
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+#define ED_VERSION "edchute 1.0"
+#define ED_INF ((double)INFINITY)
+#define ED_RING 8          /* recent partners remembered per particle (tc-mode pair) */
+
+enum { GEO_CHUTE = 0, GEO_BOX = 1 };
+enum { TC_PARTICLE = 0, TC_PAIR = 1 };
+enum { EXIT_OK = 0, EXIT_BADINPUT = 2, EXIT_COLLAPSE = 3, EXIT_FAILURE_RUN = 4, EXIT_SIGNAL = 5 };
+
+typedef struct Params {
+    char out[4096];
+    int overwrite, resume, quiet;
+    double theta, theta_start, t_start, e;
+    int layers, lx, lz;
+    uint64_t seed;
+    double t_avg_start, t_end, dt_series, dt_sample;
+    int n_blocks;
+    double y_top;              /* <= 0: default ceil(2.5*layers) */
+    double tc;
+    int tc_mode;
+    int geometry;
+    int n;
+    double nu;
+    double checkpoint_every;
+    double collapse_rate;      /* events per particle per unit time that count as collapse */
+    int64_t max_events;        /* 0 = unlimited (testing / benchmarking aid) */
+} Params;
+
+void params_default(Params *P);
+
+/* ---- pure event-time kernels (roots.c) ---- */
+/* time until |r + v t| = 1 for approaching pair, 0 if overlapped and approaching, INF if none */
+double pair_tau(const double r[3], const double v[3]);
+/* earliest t in [0, T] with |r + v t + g t^2/2| <= 1 entered from outside (or 0 if overlapped and
+ * approaching); INF if none in [0, T].  The returned value does not depend on T. */
+double base_tau(const double r[3], const double v[3], const double g[3], double T);
+/* first time > tnow at which p + v t + a t^2/2 leaves [lo, hi] (lo may be -INF, hi +INF) */
+double exit_tau(double p, double v, double a, double lo, double hi, double tnow, int *dir);
+
+/* ---- measurement accumulators ---- */
+enum { A_CNT, A_VOL, A_C, A_CC = A_C + 3, A_C2C = A_CC + 6, A_SIG = A_C2C + 3, A_Q = A_SIG + 6,
+       A_GAM = A_Q + 3, A_K = A_GAM + 1 };
+
+typedef struct Meas {
+    int nf;                    /* fine strips (dy = 0.1) */
+    double dy, y_top, area;    /* area = lx*lz (box: L*L) */
+    int nb;
+    double block_len;
+    int64_t K;                 /* number of samples in the averaging window */
+    double *acc;               /* [nb][nf][A_K] */
+    int64_t *nsamp;            /* [nb] */
+    /* box-mode scalars over the window */
+    double box_kin, box_vir, box_T;
+    int64_t box_ns, box_ncoll;
+} Meas;
+
+typedef struct Sim {
+    Params P;
+    int N, nbase;
+    int geo;
+    double L[3];
+    int per[3];
+    int nc[3];
+    double w[3];
+    int ncell;
+    double g[3];
+    int gravity;               /* any g != 0 */
+    int switched;              /* gravity switched to theta */
+    double t;                  /* current time */
+    /* particles */
+    double *x, *v, *t0;        /* state at t0 (x unwrapped within epoch) */
+    int32_t *U;                /* unwrapped cell coordinates [3N] */
+    int32_t *cell, *head, *next, *prev;
+    double *yoff;              /* box: accumulated y image offset (unwrapped y = x[1] + yoff) */
+    /* events */
+    double *tcoll, *tcross;
+    int32_t *partner;          /* >= 0 flowing, < 0 base: -1-b, INT32_MIN none */
+    uint32_t *pcnt, *cnt;
+    int8_t *caxis, *cdir;
+    /* heap */
+    int32_t *heap, *hpos;
+    double *key;
+    int hn, heap_live;
+    /* TC */
+    double *tlast;
+    int32_t *ring_p;
+    double *ring_t;
+    uint8_t *ring_h;
+    /* stats */
+    uint64_t n_events, n_coll, n_pair, n_base, n_cross, n_tc, n_invalid, n_ring_overflow, n_grazing;
+    uint64_t n_coll_interval, n_tc_interval;
+    double max_overlap;        /* largest 1 - distance seen at a collision */
+    Meas M;
+    int measure;               /* accumulate contact quantities (inside window) */
+    /* testing hook, called after every event: type 0 cell crossing (j = -1), 1 pair (i < j),
+     * 2 base (j = base index) */
+    void (*after_event)(struct Sim *, int type, int i, int j, void *);
+    void *after_event_ctx;
+} Sim;
+
+/* sim.c */
+int  sim_init(Sim *S, const Params *P, char *err, size_t errlen);
+void sim_free(Sim *S);
+void sim_pos(const Sim *S, int i, double t, double out[3]);
+void sim_vel(const Sim *S, int i, double t, double out[3]);
+void sim_rebuild(Sim *S);            /* sync all to S->t, normalise images, rebuild cells+events */
+void sim_set_gravity(Sim *S, double theta_deg);     /* initial gravity only */
+void sim_switch_gravity(Sim *S, double theta_deg);  /* mid-run: sync, set, rebuild */
+/* advance to the next particle event if it is before tlimit; returns 1 if an event was done,
+ * 0 if the next event is at/after tlimit (S->t is then set to tlimit) */
+int  sim_step(Sim *S, double tlimit);
+double sim_next_time(const Sim *S);
+double pair_event_time(const Sim *S, int i, int k, const double shift[3]);
+double base_event_time(const Sim *S, int i, double bx, double bz, double T);
+void collide_pair(Sim *S, int i, int j, double t);
+void collide_base(Sim *S, int i, int b, double t);
+double shift_of(double dx, double L);
+void base_centre(const Sim *S, int b, double c[3]);
+double kinetic_energy(const Sim *S, double t, double *Tgran, double mom[3]);
+void meas_init(Meas *M, const Sim *S);
+void meas_free(Meas *M);
+void meas_sample(Sim *S, int64_t k);
+void meas_contact(Sim *S, double ya, double yb, const double sig[6], const double Q[3],
+                  double yc, double gam);
+/* profile arrays for one resolution (coarse = group of `group` fine strips) */
+typedef struct Prof {
+    int ny, nb;
+    double dy;
+    double *y;
+    /* block values [nb][ny][comp] */
+    double *n, *nu, *v, *T, *ss, *sc, *sg, *P, *txy, *qs, *qc, *q, *qy, *gam;
+} Prof;
+void prof_compute(const Sim *S, int group, int nb_done, Prof *R);
+void prof_free(Prof *R);
+
+/* rng */
+typedef struct { uint64_t s[4]; } Rng;
+void rng_seed(Rng *r, uint64_t seed);
+double rng_uniform(Rng *r);
+double rng_normal(Rng *r);
+
+#endif

@@ -1,0 +1,420 @@
+#define _POSIX_C_SOURCE 200809L
+/* edchute command line: option parsing, validation, the run loop (global events, progress,
+ * collapse detection, incremental output, checkpoints). */
+#include "run.h"
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <errno.h>
+#include <getopt.h>
+#include <signal.h>
+#include <time.h>
+#include <unistd.h>
+#include <sys/stat.h>
+
+static volatile sig_atomic_t g_signal = 0;
+static void on_signal(int s) { g_signal = s; }
+
+static void die(int code, const char *fmt, ...) __attribute__((format(printf, 2, 3), noreturn));
+#include <stdarg.h>
+static void die(int code, const char *fmt, ...)
+{
+    char buf[2048];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    for (char *p = buf; *p; p++) if (*p == '\n') *p = ' ';
+    fprintf(stderr, "edchute: error: %s\n", buf);
+    exit(code);
+}
+
+static double wall_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+static const char *HELP =
+"usage: edchute --out FILE [options]\n"
+"Event-driven simulation of smooth inelastic hard spheres (m = d = g = 1) flowing down a bumpy\n"
+"periodic chute (Tripathi & Khakhar, PRE 81, 041307), or an elastic/inelastic periodic box.\n"
+"Times in sqrt(d/g), lengths in d, angles in degrees. Writes one HDF5 profile file\n"
+"(docs/data-format.md section 3), incrementally; a checkpoint FILE.ckpt allows --resume.\n"
+"\n"
+"  --out FILE              output HDF5 file (required)\n"
+"  --overwrite             replace an existing --out\n"
+"  --resume                continue a killed run from FILE.ckpt (other options may be omitted;\n"
+"                          given ones must match the checkpoint)\n"
+"  --geometry chute|box    chute (default): base of lx*lz fixed spheres, gravity; box: cubic\n"
+"                          periodic box, no gravity, no base (for verification)\n"
+"  --theta DEG             inclination after --t-start [14.5], 0 <= theta < 90\n"
+"  --theta-start DEG       inclination for t < t_start (spin-up) [30]\n"
+"  --t-start T             time of the switch from theta-start to theta [10]\n"
+"  --e E                   normal restitution coefficient, pairs and base, 0 < e <= 1 [0.9]\n"
+"  --layers N              layers of the initial cubic lattice (side 1.1) [12]\n"
+"  --lx N, --lz N          periodic cell in x and z, integers >= 4 [10, 10]\n"
+"  --seed N                seed of the initial Gaussian velocities (xoshiro256**) [1]\n"
+"  --t-avg-start T         start of the averaging window [100]\n"
+"  --t-end T               end of the run and of the averaging window [600]\n"
+"  --dt-series T           interval of /timeseries rows [0.5]\n"
+"  --dt-sample T           interval of streaming samples and /diffusion frames [0.1]\n"
+"  --n-blocks N            time blocks of the averaging window for error bars, >= 2 [5]\n"
+"  --y-top Y               top of the profile strips, integer (d) [ceil(2.5*layers)]\n"
+"  --tc T                  TC model duration t_c [1e-5]; 0 disables it\n"
+"  --tc-mode particle|pair particle (Luding-McNamara, default): a collision is elastic if either\n"
+"                          partner collided less than t_c ago; pair: if the same pair did\n"
+"  --n N                   box: number of spheres [1372]\n"
+"  --nu NU                 box: solids fraction, 0 < nu < 0.7 [0.3]; random start for nu <= 0.25,\n"
+"                          fcc lattice left to melt above; Maxwellian velocities at T = 1\n"
+"  --checkpoint-every T    checkpoint and file flush interval in simulated time [10]\n"
+"  --collapse-rate R       stop as inelastic collapse when events per particle per unit time\n"
+"                          exceed R over a window of 2^20 events [1e5], or after 10^5\n"
+"                          consecutive events less than 1e-14 apart\n"
+"  --quiet                 no progress lines on stderr\n"
+"  --help                  this text\n"
+"Exit status: 0 done, 2 bad input, 3 inelastic collapse (file valid, complete = 0),\n"
+"4 run failure, 5 stopped by a signal (file valid up to the last checkpoint).\n";
+
+enum { O_OUT = 1, O_OVERWRITE, O_THETA, O_THETA_START, O_T_START, O_E, O_LAYERS, O_LX, O_LZ, O_SEED,
+       O_T_AVG, O_T_END, O_DT_SERIES, O_DT_SAMPLE, O_NBLOCKS, O_YTOP, O_TC, O_TC_MODE, O_GEOM, O_N,
+       O_NU, O_CKPT, O_COLLAPSE, O_RESUME, O_QUIET, O_HELP, O_COUNT };
+
+static double parse_d(const char *opt, const char *s)
+{
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (end == s || *end || errno || !isfinite(v)) die(EXIT_BADINPUT, "--%s expects a number, got '%s'", opt, s);
+    return v;
+}
+static long long parse_i(const char *opt, const char *s, long long lo, long long hi)
+{
+    char *end;
+    errno = 0;
+    long long v = strtoll(s, &end, 10);
+    if (end == s || *end || errno) die(EXIT_BADINPUT, "--%s expects an integer, got '%s'", opt, s);
+    if (v < lo || v > hi) die(EXIT_BADINPUT, "--%s must be in [%lld, %lld], got %lld", opt, lo, hi, v);
+    return v;
+}
+
+static void validate(const Params *P)
+{
+    if (!P->out[0]) die(EXIT_BADINPUT, "--out FILE is required");
+    if (!(P->e > 0.0 && P->e <= 1.0)) die(EXIT_BADINPUT, "--e must be in (0, 1], got %g", P->e);
+    if (!(P->theta >= 0.0 && P->theta < 90.0)) die(EXIT_BADINPUT, "--theta must be in [0, 90), got %g", P->theta);
+    if (!(P->theta_start >= 0.0 && P->theta_start < 90.0)) die(EXIT_BADINPUT, "--theta-start must be in [0, 90), got %g", P->theta_start);
+    if (!(P->t_start >= 0.0)) die(EXIT_BADINPUT, "--t-start must be >= 0, got %g", P->t_start);
+    if (!(P->t_avg_start >= P->t_start)) die(EXIT_BADINPUT, "times out of order: need t_start <= t_avg_start < t_end (t_start=%g, t_avg_start=%g)", P->t_start, P->t_avg_start);
+    if (!(P->t_end > P->t_avg_start)) die(EXIT_BADINPUT, "times out of order: need t_start <= t_avg_start < t_end (t_avg_start=%g, t_end=%g)", P->t_avg_start, P->t_end);
+    if (!(P->dt_series > 0.0)) die(EXIT_BADINPUT, "--dt-series must be > 0, got %g", P->dt_series);
+    if (!(P->dt_sample > 0.0)) die(EXIT_BADINPUT, "--dt-sample must be > 0, got %g", P->dt_sample);
+    if (P->n_blocks < 2) die(EXIT_BADINPUT, "--n-blocks must be >= 2, got %d", P->n_blocks);
+    double K = floor((P->t_end - P->t_avg_start) / P->dt_sample + 1e-9);
+    if (K < P->n_blocks) die(EXIT_BADINPUT, "the averaging window holds %g samples of --dt-sample %g, fewer than --n-blocks %d", K, P->dt_sample, P->n_blocks);
+    if (K > 5e7) die(EXIT_BADINPUT, "--dt-sample %g gives %g samples, too many", P->dt_sample, K);
+    if (P->t_end / P->dt_series > 5e7) die(EXIT_BADINPUT, "--dt-series %g gives too many rows", P->dt_series);
+    if (!(P->tc >= 0.0)) die(EXIT_BADINPUT, "--tc must be >= 0, got %g", P->tc);
+    if (!(P->checkpoint_every > 0.0)) die(EXIT_BADINPUT, "--checkpoint-every must be > 0, got %g", P->checkpoint_every);
+    if (!(P->collapse_rate > 0.0)) die(EXIT_BADINPUT, "--collapse-rate must be > 0, got %g", P->collapse_rate);
+    if (P->geometry == GEO_CHUTE) {
+        if (P->y_top != 0.0 && !(P->y_top >= 1.0 && P->y_top == floor(P->y_top) && P->y_top <= 100000))
+            die(EXIT_BADINPUT, "--y-top must be a positive integer, got %g", P->y_top);
+    } else {
+        if (!(P->nu > 0.0 && P->nu < 0.7)) die(EXIT_BADINPUT, "--nu must be in (0, 0.7), got %g", P->nu);
+    }
+}
+
+/* ---------------- git commit ---------------- */
+static void git_commit(char *out, size_t n)
+{
+    snprintf(out, n, "unknown");
+    char exe[4096];
+    ssize_t k = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    if (k <= 0) return;
+    exe[k] = 0;
+    char *sl = strrchr(exe, '/');
+    if (sl) *sl = 0;
+    char cmd[9000], q[8500];
+    size_t j = 0;
+    for (char *p = exe; *p && j + 5 < sizeof q; p++) {
+        if (*p == '\'') { memcpy(q + j, "'\\''", 4); j += 4; } else q[j++] = *p;
+    }
+    q[j] = 0;
+    snprintf(cmd, sizeof cmd, "git -C '%s' rev-parse HEAD 2>/dev/null", q);
+    FILE *f = popen(cmd, "r");
+    if (!f) return;
+    char buf[128] = {0};
+    if (fgets(buf, sizeof buf, f)) {
+        buf[strcspn(buf, "\r\n")] = 0;
+        if (strlen(buf) >= 7) snprintf(out, n, "%s", buf);
+    }
+    pclose(f);
+}
+
+/* ---------------- run ---------------- */
+static double series_time(const Run *R, int64_t k) { return k * R->S.P.dt_series; }
+static double sample_time(const Run *R, int64_t k) { return R->S.P.t_avg_start + k * R->S.P.dt_sample; }
+static double ckpt_time(const Run *R, int64_t k) { return k * R->S.P.checkpoint_every; }
+
+static void update_blocks_done(Run *R)
+{
+    const Sim *S = &R->S;
+    int nb = 0;
+    for (int b = 0; b < S->M.nb; b++)
+        if (S->t >= S->P.t_avg_start + (b + 1) * S->M.block_len) nb = b + 1;
+    R->nb_done = nb;
+}
+
+static void flush_or_die(Run *R)
+{
+    char err[4400];
+    if (h5_flush(R, err, sizeof err)) die(EXIT_FAILURE_RUN, "%s", err);
+}
+
+static void stop_run(Run *R, int code, double wall0, const char *fmt, ...) __attribute__((format(printf, 4, 5), noreturn));
+static void stop_run(Run *R, int code, double wall0, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(R->stop_reason, sizeof R->stop_reason, fmt, ap);
+    va_end(ap);
+    R->wall_used += wall_now() - wall0;
+    update_blocks_done(R);
+    R->complete = 0;
+    flush_or_die(R);
+    fprintf(stderr, "edchute: stopped: %s (file %s is valid, complete = 0)\n", R->stop_reason, R->S.P.out);
+    exit(code);
+}
+
+int main(int argc, char **argv)
+{
+    Params P;
+    params_default(&P);
+    int given[O_COUNT] = {0};
+    static struct option opts[] = {
+        {"out", required_argument, 0, O_OUT}, {"overwrite", no_argument, 0, O_OVERWRITE},
+        {"theta", required_argument, 0, O_THETA}, {"theta-start", required_argument, 0, O_THETA_START},
+        {"t-start", required_argument, 0, O_T_START}, {"e", required_argument, 0, O_E},
+        {"layers", required_argument, 0, O_LAYERS}, {"lx", required_argument, 0, O_LX},
+        {"lz", required_argument, 0, O_LZ}, {"seed", required_argument, 0, O_SEED},
+        {"t-avg-start", required_argument, 0, O_T_AVG}, {"t-end", required_argument, 0, O_T_END},
+        {"dt-series", required_argument, 0, O_DT_SERIES}, {"dt-sample", required_argument, 0, O_DT_SAMPLE},
+        {"n-blocks", required_argument, 0, O_NBLOCKS}, {"y-top", required_argument, 0, O_YTOP},
+        {"tc", required_argument, 0, O_TC}, {"tc-mode", required_argument, 0, O_TC_MODE},
+        {"geometry", required_argument, 0, O_GEOM}, {"n", required_argument, 0, O_N},
+        {"nu", required_argument, 0, O_NU}, {"checkpoint-every", required_argument, 0, O_CKPT},
+        {"collapse-rate", required_argument, 0, O_COLLAPSE}, {"resume", no_argument, 0, O_RESUME},
+        {"quiet", no_argument, 0, O_QUIET}, {"help", no_argument, 0, O_HELP}, {0, 0, 0, 0}};
+    opterr = 0;
+    int c, li;
+    while ((c = getopt_long(argc, argv, "", opts, &li)) != -1) {
+        if (c == '?' || c == ':') {
+            const char *o = argv[optind - 1];
+            if (optopt) die(EXIT_BADINPUT, "option %s needs a value or is unknown (see --help)", o);
+            die(EXIT_BADINPUT, "unknown option %s (see --help)", o);
+        }
+        given[c] = 1;
+        const char *nm = opts[li].name;
+        switch (c) {
+        case O_OUT:
+            if (strlen(optarg) >= sizeof P.out - 16) die(EXIT_BADINPUT, "--out path too long");
+            snprintf(P.out, sizeof P.out, "%s", optarg); break;
+        case O_OVERWRITE: P.overwrite = 1; break;
+        case O_THETA: P.theta = parse_d(nm, optarg); break;
+        case O_THETA_START: P.theta_start = parse_d(nm, optarg); break;
+        case O_T_START: P.t_start = parse_d(nm, optarg); break;
+        case O_E: P.e = parse_d(nm, optarg); break;
+        case O_LAYERS: P.layers = (int)parse_i(nm, optarg, 1, 1000); break;
+        case O_LX: P.lx = (int)parse_i(nm, optarg, 4, 1000); break;
+        case O_LZ: P.lz = (int)parse_i(nm, optarg, 4, 1000); break;
+        case O_SEED: P.seed = (uint64_t)parse_i(nm, optarg, 0, INT64_MAX); break;
+        case O_T_AVG: P.t_avg_start = parse_d(nm, optarg); break;
+        case O_T_END: P.t_end = parse_d(nm, optarg); break;
+        case O_DT_SERIES: P.dt_series = parse_d(nm, optarg); break;
+        case O_DT_SAMPLE: P.dt_sample = parse_d(nm, optarg); break;
+        case O_NBLOCKS: P.n_blocks = (int)parse_i(nm, optarg, 2, 10000); break;
+        case O_YTOP: P.y_top = parse_d(nm, optarg); if (P.y_top <= 0) die(EXIT_BADINPUT, "--y-top must be a positive integer, got %s", optarg); break;
+        case O_TC: P.tc = parse_d(nm, optarg); break;
+        case O_TC_MODE:
+            if (!strcmp(optarg, "particle")) P.tc_mode = TC_PARTICLE;
+            else if (!strcmp(optarg, "pair")) P.tc_mode = TC_PAIR;
+            else die(EXIT_BADINPUT, "--tc-mode must be particle or pair, got '%s'", optarg);
+            break;
+        case O_GEOM:
+            if (!strcmp(optarg, "chute")) P.geometry = GEO_CHUTE;
+            else if (!strcmp(optarg, "box")) P.geometry = GEO_BOX;
+            else die(EXIT_BADINPUT, "--geometry must be chute or box, got '%s'", optarg);
+            break;
+        case O_N: P.n = (int)parse_i(nm, optarg, 2, 10000000); break;
+        case O_NU: P.nu = parse_d(nm, optarg); break;
+        case O_CKPT: P.checkpoint_every = parse_d(nm, optarg); break;
+        case O_COLLAPSE: P.collapse_rate = parse_d(nm, optarg); break;
+        case O_RESUME: P.resume = 1; break;
+        case O_QUIET: P.quiet = 1; break;
+        case O_HELP: fputs(HELP, stdout); return 0;
+        }
+    }
+    if (optind < argc) die(EXIT_BADINPUT, "unexpected argument '%s' (see --help)", argv[optind]);
+    if (!P.out[0]) die(EXIT_BADINPUT, "--out FILE is required");
+
+    static Run R;
+    memset(&R, 0, sizeof R);
+    snprintf(R.ckpt_path, sizeof R.ckpt_path, "%s.ckpt", P.out);
+    char err[4400];
+
+    if (P.resume) {
+        Params Pc;
+        if (ckpt_read(&R, &Pc, 0, err, sizeof err)) die(EXIT_BADINPUT, "%s", err);
+#define SAME(flag, field, name) if (given[flag] && memcmp(&P.field, &Pc.field, sizeof P.field)) die(EXIT_BADINPUT, "--%s differs from the checkpoint being resumed", name)
+        SAME(O_THETA, theta, "theta"); SAME(O_THETA_START, theta_start, "theta-start"); SAME(O_T_START, t_start, "t-start");
+        SAME(O_E, e, "e"); SAME(O_LAYERS, layers, "layers"); SAME(O_LX, lx, "lx"); SAME(O_LZ, lz, "lz");
+        SAME(O_SEED, seed, "seed"); SAME(O_T_AVG, t_avg_start, "t-avg-start"); SAME(O_T_END, t_end, "t-end");
+        SAME(O_DT_SERIES, dt_series, "dt-series"); SAME(O_DT_SAMPLE, dt_sample, "dt-sample");
+        SAME(O_NBLOCKS, n_blocks, "n-blocks"); SAME(O_YTOP, y_top, "y-top"); SAME(O_TC, tc, "tc");
+        SAME(O_TC_MODE, tc_mode, "tc-mode"); SAME(O_GEOM, geometry, "geometry"); SAME(O_N, n, "n");
+        SAME(O_NU, nu, "nu"); SAME(O_CKPT, checkpoint_every, "checkpoint-every"); SAME(O_COLLAPSE, collapse_rate, "collapse-rate");
+        memcpy(Pc.out, P.out, sizeof P.out);
+        Pc.quiet = P.quiet; Pc.resume = 1; Pc.overwrite = 0;
+        P = Pc;
+    }
+    validate(&P);
+    if (!P.resume) {
+        struct stat st;
+        if (stat(P.out, &st) == 0 && !P.overwrite) die(EXIT_BADINPUT, "--out %s exists (use --overwrite)", P.out);
+        if (stat(P.out, &st) == 0 && S_ISDIR(st.st_mode)) die(EXIT_BADINPUT, "--out %s is a directory", P.out);
+    }
+    Sim *S = &R.S;
+    if (sim_init(S, &P, err, sizeof err)) die(EXIT_BADINPUT, "%s", err);
+    git_commit(R.git, sizeof R.git);
+    R.n_series = (int64_t)floor(P.t_end / P.dt_series + 1e-9) + 1;
+    R.ts_cap = 4096;
+    R.df_cap = (int64_t)(4000000 / S->N) + 1;
+    R.ts_d = malloc(3 * R.ts_cap * sizeof(double));
+    R.ts_i = malloc(2 * R.ts_cap * sizeof(int64_t));
+    R.df_t = malloc(R.df_cap * sizeof(double));
+    R.df_y = malloc((size_t)R.df_cap * S->N * sizeof(double));
+    if (!R.ts_d || !R.ts_i || !R.df_t || !R.df_y) die(EXIT_FAILURE_RUN, "out of memory");
+
+    if (P.resume) {
+        if (ckpt_read(&R, &P, 1, err, sizeof err)) die(EXIT_BADINPUT, "%s", err);
+        sim_rebuild(S);
+        if (h5_truncate(&R, err, sizeof err)) die(EXIT_BADINPUT, "%s", err);
+        if (!P.quiet) fprintf(stderr, "edchute: resuming %s at t=%.6g\n", P.out, S->t);
+    } else {
+        unlink(R.ckpt_path);
+        R.k_ckpt = 1;
+        if (h5_create(&R, err, sizeof err)) die(EXIT_BADINPUT, "%s", err);
+    }
+
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+
+    double wall0 = wall_now(), last_print = wall0, print_t = S->t;
+    uint64_t print_ev = S->n_events, win_ev0 = S->n_events;
+    double win_t0 = S->t;
+    int64_t streak = 0;
+    const int64_t K = S->M.K;
+    const double t_end = P.t_end;
+    for (;;) {
+        /* next global event */
+        double tg = t_end;
+        if (S->geo == GEO_CHUTE && !S->switched && P.t_start < tg) tg = P.t_start;
+        if (R.k_sample < K && sample_time(&R, R.k_sample) < tg) tg = sample_time(&R, R.k_sample);
+        if (R.k_series < R.n_series && series_time(&R, R.k_series) < tg) tg = series_time(&R, R.k_series);
+        if (ckpt_time(&R, R.k_ckpt) < tg) tg = ckpt_time(&R, R.k_ckpt);
+        for (;;) {
+            double tprev = S->t;
+            if (!sim_step(S, tg)) break;
+            if (S->t - tprev < 1e-14) {
+                if (++streak > 100000)
+                    stop_run(&R, EXIT_COLLAPSE, wall0, "inelastic collapse at t=%.12g: %lld consecutive events less than 1e-14 apart", S->t, (long long)streak);
+            } else streak = 0;
+            if (((S->n_events - win_ev0) & ((1u << 20) - 1)) == 0) {
+                double dt = S->t - win_t0;
+                double rate = dt > 0 ? (double)(S->n_events - win_ev0) / (dt * S->N) : ED_INF;
+                if (rate > P.collapse_rate)
+                    stop_run(&R, EXIT_COLLAPSE, wall0, "inelastic collapse at t=%.12g: %.3g events per particle per unit time (limit %.3g)", S->t, rate, P.collapse_rate);
+                win_ev0 = S->n_events; win_t0 = S->t;
+            }
+            if ((S->n_events & 0xFFFF) == 0) {
+                if (g_signal) {
+                    fprintf(stderr, "edchute: stopped by signal %d at t=%.6g; resume with --resume (file valid up to the last checkpoint)\n", (int)g_signal, S->t);
+                    exit(EXIT_SIGNAL);
+                }
+                double now = wall_now();
+                if (!P.quiet && now - last_print >= 1.0) {
+                    double evs = (S->n_events - print_ev) / (now - last_print);
+                    double simrate = (S->t - print_t) / (now - last_print);
+                    double eta = simrate > 0 ? (t_end - S->t) / simrate : 0;
+                    double Tg, ke = kinetic_energy(S, S->t, &Tg, NULL);
+                    fprintf(stderr, "edchute: t=%.2f/%.6g  %.3g events/s  ETA %.0f s  KE/N=%.4g  collisions=%llu (tc-elastic %.2g%%)\n",
+                            S->t, t_end, evs, eta, ke, (unsigned long long)S->n_coll,
+                            S->n_coll ? 100.0 * S->n_tc / S->n_coll : 0.0);
+                    last_print = now; print_ev = S->n_events; print_t = S->t;
+                }
+            }
+        }
+        if (g_signal) {
+            fprintf(stderr, "edchute: stopped by signal %d at t=%.6g; resume with --resume\n", (int)g_signal, S->t);
+            exit(EXIT_SIGNAL);
+        }
+        /* S->t == tg: global events in a fixed order */
+        if (S->geo == GEO_CHUTE && !S->switched && P.t_start == tg) {
+            sim_switch_gravity(S, P.theta);
+            S->switched = 1;
+        }
+        if (R.k_sample < K && sample_time(&R, R.k_sample) == tg) {
+            if (R.k_sample == 0) { R.win_wall = R.wall_used + (wall_now() - wall0); R.win_events = (int64_t)S->n_events; R.win_coll = (int64_t)S->n_coll; }
+            S->measure = 1;
+            meas_sample(S, R.k_sample);
+            double p[3];
+            R.df_t[R.df_n] = tg;
+            for (int i = 0; i < S->N; i++) {
+                sim_pos(S, i, tg, p);
+                R.df_y[(size_t)R.df_n * S->N + i] = p[1] + (S->geo == GEO_BOX ? S->yoff[i] : 0.0);
+            }
+            R.df_n++;
+            R.k_sample++;
+        }
+        if (R.k_series < R.n_series && series_time(&R, R.k_series) == tg) {
+            double Tg, ke = kinetic_energy(S, tg, &Tg, NULL);
+            R.ts_d[3 * R.ts_n] = tg; R.ts_d[3 * R.ts_n + 1] = ke; R.ts_d[3 * R.ts_n + 2] = Tg;
+            R.ts_i[2 * R.ts_n] = (int64_t)S->n_coll_interval; R.ts_i[2 * R.ts_n + 1] = (int64_t)S->n_tc_interval;
+            S->n_coll_interval = S->n_tc_interval = 0;
+            R.ts_n++;
+            R.k_series++;
+        }
+        update_blocks_done(&R);
+        if (tg == t_end) break;
+        if (ckpt_time(&R, R.k_ckpt) == tg) {
+            R.k_ckpt++;
+            sim_rebuild(S);
+            double now = wall_now();
+            R.wall_used += now - wall0; wall0 = now;
+            flush_or_die(&R);
+            if (ckpt_write(&R, err, sizeof err)) die(EXIT_FAILURE_RUN, "%s", err);
+        } else if (R.df_n == R.df_cap || R.ts_n == R.ts_cap) {
+            flush_or_die(&R);
+        }
+    }
+    double now = wall_now();
+    R.wall_used += now - wall0;
+    R.nb_done = S->M.nb;
+    R.complete = 1;
+    flush_or_die(&R);
+    unlink(R.ckpt_path);
+    if (!P.quiet) {
+        double wwin = R.wall_used - R.win_wall;
+        fprintf(stderr, "edchute: done t=%.6g: %llu collisions (%llu pair, %llu base), %.4g%% tc-elastic, %llu events, "
+                "max overlap %.2g, %.1f s; averaging window: %.4g collisions/s, %.4g events/s\n",
+                S->t, (unsigned long long)S->n_coll, (unsigned long long)S->n_pair, (unsigned long long)S->n_base,
+                S->n_coll ? 100.0 * S->n_tc / S->n_coll : 0.0, (unsigned long long)S->n_events, S->max_overlap,
+                R.wall_used, wwin > 0 ? (S->n_coll - R.win_coll) / wwin : 0.0, wwin > 0 ? (S->n_events - R.win_events) / wwin : 0.0);
+    }
+    return 0;
+}

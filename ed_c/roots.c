@@ -1,0 +1,205 @@
+/* Event-time kernels: pair quadratic, particle-base quartic (Eq. 4), cell-exit parabola.
+ * All are pure functions of their arguments. */
+#include "ed.h"
+#include <float.h>
+
+static inline double dot3(const double a[3], const double b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+/* |r + v t|^2 = 1:  a t^2 + 2 b t + c = 0, a = v.v, b = r.v, c = r.r - 1.
+ * Approaching only (b < 0); smaller root in the cancellation-free form c / (-b + sqrt(b^2 - ac)). */
+double pair_tau(const double r[3], const double v[3])
+{
+    double b = dot3(r, v);
+    if (b >= 0.0) return ED_INF;
+    double c = dot3(r, r) - 1.0;
+    if (c <= 0.0) return 0.0;                 /* overlapped (or touching) and approaching */
+    double a = dot3(v, v);
+    double disc = b * b - a * c;
+    if (disc <= 0.0) return ED_INF;           /* misses (grazing within round-off) */
+    return c / (-b + sqrt(disc));
+}
+
+/* ---------------- quartic f(t) = |p(t)|^2 - 1, p = r + v t + g t^2/2 ---------------- */
+typedef struct { double r[3], v[3], g[3], off; } Traj;
+
+static inline void traj_p(const Traj *q, double t, double p[3], double c[3])
+{
+    for (int a = 0; a < 3; a++) {
+        p[a] = q->r[a] + (q->v[a] + 0.5 * q->g[a] * t) * t;
+        c[a] = q->v[a] + q->g[a] * t;
+    }
+}
+static inline double f_val(const Traj *q, double t)
+{
+    double p[3], c[3];
+    traj_p(q, t, p, c);
+    return dot3(p, p) - 1.0 - q->off;
+}
+/* h = f'/2 = p.c */
+static inline double h_val(const Traj *q, double t)
+{
+    double p[3], c[3];
+    traj_p(q, t, p, c);
+    return dot3(p, c);
+}
+/* h' = c.c + p.g */
+static inline double hp_val(const Traj *q, double t)
+{
+    double p[3], c[3];
+    traj_p(q, t, p, c);
+    return dot3(c, c) + dot3(p, q->g);
+}
+
+/* Root of F on [a, b] where F(a), F(b) have opposite signs (F(b) may be 0), F monotone on [a,b].
+ * Safeguarded Newton; returns the bracket end on the side of sign(F(b)) at convergence. */
+static double solve_bracket(double (*F)(const Traj *, double), double (*dF)(const Traj *, double),
+                            const Traj *q, double a, double b, double fa)
+{
+    int sa = fa > 0.0;
+    double x = 0.5 * (a + b);
+    double step_old = b - a, step = step_old;
+    for (int it = 0; it < 200; it++) {
+        double fx = F(q, x);
+        if (fx == 0.0) return x;
+        if ((fx > 0.0) == sa) a = x; else b = x;
+        double width = b - a;
+        if (width <= 4.0 * DBL_EPSILON * fmax(fabs(a), fabs(b)) || width <= 1e-300) break;
+        double d = dF(q, x);
+        double xn = (d != 0.0) ? x - fx / d : a - 1.0;
+        if (xn > a && xn < b && fabs(xn - x) < 0.5 * step_old) {
+            step_old = step;
+            step = fabs(xn - x);
+            if (xn == x) break;
+            x = xn;
+        } else {
+            step_old = step;
+            step = 0.5 * width;
+            x = a + 0.5 * width;
+            if (x == a || x == b) break;
+        }
+    }
+    return b;
+}
+
+/* real roots of A t^2 + B t + C = 0 (A != 0), sorted; returns count (0 or 2, equal roots allowed) */
+static int quad_roots(double A, double B, double C, double *r1, double *r2)
+{
+    double D = B * B - 4.0 * A * C;
+    if (D < 0.0) return 0;
+    double s = sqrt(D);
+    double qq = -0.5 * (B + (B >= 0.0 ? s : -s));
+    double x1, x2;
+    if (qq == 0.0) { x1 = x2 = 0.0; }
+    else { x1 = qq / A; x2 = C / qq; }
+    if (x1 > x2) { double t = x1; x1 = x2; x2 = t; }
+    *r1 = x1; *r2 = x2;
+    return 2;
+}
+
+/* Stationary points of f on (0, inf): roots of the cubic h, bracketed by the roots of h'. */
+static int f_stationary(const Traj *q, double out[3])
+{
+    double gg = dot3(q->g, q->g), vg = dot3(q->v, q->g), vv = dot3(q->v, q->v), rg = dot3(q->r, q->g);
+    double rv = dot3(q->r, q->v);
+    /* h(t) = gg/2 t^3 + 3/2 vg t^2 + (vv + rg) t + rv ; h'(t) = 3/2 gg t^2 + 3 vg t + (vv + rg) */
+    double lead = 0.5 * gg;
+    double U = 1.0 + fmax(fmax(fabs(1.5 * vg), fabs(vv + rg)), fabs(rv)) / lead; /* Cauchy bound */
+    double pts[4];
+    int np = 0;
+    pts[np++] = 0.0;
+    double s1, s2;
+    if (quad_roots(1.5 * gg, 3.0 * vg, vv + rg, &s1, &s2) == 2) {
+        if (s1 > 0.0 && s1 < U) pts[np++] = s1;
+        if (s2 > 0.0 && s2 < U && s2 > s1) pts[np++] = s2;
+    }
+    pts[np++] = U;
+    int n = 0;
+    double ha = h_val(q, pts[0]);
+    for (int k = 0; k + 1 < np; k++) {
+        double a = pts[k], b = pts[k + 1];
+        double hb = h_val(q, b);
+        if (k > 0 && ha == 0.0) { /* root exactly at a bracket point */
+            out[n++] = a;
+        } else if ((ha < 0.0 && hb > 0.0) || (ha > 0.0 && hb < 0.0)) {
+            out[n++] = solve_bracket(h_val, hp_val, q, a, b, ha);
+        }
+        ha = hb;
+    }
+    return n;
+}
+
+double base_tau(const double r[3], const double v[3], const double g[3], double T)
+{
+    Traj q;
+    for (int a = 0; a < 3; a++) { q.r[a] = r[a]; q.v[a] = v[a]; q.g[a] = g[a]; }
+    double f0 = dot3(r, r) - 1.0;
+    double h0 = dot3(r, v);
+    if (f0 <= 0.0 && h0 < 0.0) return 0.0;         /* overlapped/touching and approaching */
+    /* Separating from a (round-off) overlap: contact means returning to the starting depth, so
+     * a slow bounce whose apex stays within round-off of the surface is still caught. */
+    q.off = f0 < 0.0 ? f0 : 0.0;
+    f0 -= q.off;
+    if (dot3(g, g) == 0.0) {                        /* no gravity: quadratic */
+        double tau = pair_tau(r, v);
+        return tau <= T ? tau : ED_INF;
+    }
+    double st[3];
+    int ns = f_stationary(&q, st);
+    double a = 0.0, fa = f0;
+    for (int k = 0; k < ns; k++) {
+        double b = st[k];
+        if (a > T) return ED_INF;
+        double fb = f_val(&q, b);
+        /* the piece [a, b] is monotone; a root entering contact needs fa > 0 >= fb */
+        if (fa > 0.0 && fb <= 0.0) {
+            double t = (fb == 0.0) ? b : solve_bracket(f_val, h_val, &q, a, b, fa);
+            return t <= T ? t : ED_INF;
+        }
+        a = b; fa = fb;
+    }
+    return ED_INF;                                   /* last piece increases to +inf */
+}
+
+/* ---------------- cell exits ---------------- */
+double exit_tau(double p, double v, double a, double lo, double hi, double tnow, int *dir)
+{
+    double tau;
+    if (a == 0.0) {
+        if (v > 0.0) {
+            if (hi == ED_INF) return ED_INF;
+            *dir = +1; tau = (hi - p) / v;
+        } else if (v < 0.0) {
+            if (lo == -ED_INF) return ED_INF;
+            *dir = -1; tau = (lo - p) / v;
+        } else return ED_INF;
+        return tau < tnow ? tnow : tau;
+    }
+    int flip = 0;
+    if (a > 0.0) {                                  /* mirror so that a < 0 */
+        double nlo = -hi, nhi = -lo;
+        p = -p; v = -v; a = -a; lo = nlo; hi = nhi; flip = 1;
+    }
+    /* the particle eventually leaves through lo; through hi first only if its apex is above hi */
+    if (hi != ED_INF) {
+        double r1, r2;
+        if (quad_roots(0.5 * a, v, p - hi, &r1, &r2) == 2 && r1 != r2 && r1 > tnow) {
+            *dir = flip ? -1 : +1;
+            return r1;
+        }
+    }
+    if (lo == -ED_INF) return ED_INF;
+    /* later root of 0.5 a t^2 + v t + (p - lo) = 0, discriminant clamped at 0 */
+    double A = 0.5 * a, B = v, C = p - lo;
+    double D = B * B - 4.0 * A * C;
+    if (D < 0.0) D = 0.0;
+    double s = sqrt(D), r1, r2;
+    double qq = -0.5 * (B + (B >= 0.0 ? s : -s));
+    if (qq == 0.0) { r1 = r2 = 0.0; }
+    else { r1 = qq / A; r2 = C / qq; }
+    tau = fmax(r1, r2);
+    *dir = flip ? +1 : -1;
+    return tau < tnow ? tnow : tau;
+}

@@ -1,0 +1,598 @@
+/* Event-driven dynamics: lazy particle states, cell lists with exit events, one pending event per
+ * particle in an indexed binary heap (stale events detected by per-particle collision counters,
+ * earlier events "stolen" into a neighbour's slot), TC model, and the per-collision accumulators. */
+#include "ed.h"
+#include <stdlib.h>
+#include <string.h>
+#include <stdio.h>
+
+#define NONE INT32_MIN
+
+static inline int imod(int a, int n) { int r = a % n; return r < 0 ? r + n : r; }
+static inline int fdiv(int a, int n) { int q = a / n; return (a % n != 0 && ((a < 0) != (n < 0))) ? q - 1 : q; }
+static inline double dot3(const double a[3], const double b[3]) { return a[0]*b[0] + a[1]*b[1] + a[2]*b[2]; }
+
+void params_default(Params *P)
+{
+    memset(P, 0, sizeof *P);
+    P->theta = 14.5; P->theta_start = 30.0; P->t_start = 10.0; P->e = 0.9;
+    P->layers = 12; P->lx = 10; P->lz = 10; P->seed = 1;
+    P->t_avg_start = 100.0; P->t_end = 600.0; P->dt_series = 0.5; P->dt_sample = 0.1;
+    P->n_blocks = 5; P->y_top = 0.0; P->tc = 1e-5; P->tc_mode = TC_PARTICLE;
+    P->geometry = GEO_CHUTE; P->n = 1372; P->nu = 0.3; P->checkpoint_every = 10.0;
+    P->collapse_rate = 1e5; P->max_events = 0;
+}
+
+/* ---------------- rng: xoshiro256** seeded by splitmix64 ---------------- */
+static uint64_t splitmix(uint64_t *s)
+{
+    uint64_t z = (*s += 0x9E3779B97F4A7C15ULL);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    return z ^ (z >> 31);
+}
+void rng_seed(Rng *r, uint64_t seed) { for (int k = 0; k < 4; k++) r->s[k] = splitmix(&seed); }
+static inline uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+static uint64_t rng_next(Rng *r)
+{
+    uint64_t *s = r->s, res = rotl(s[1] * 5, 7) * 9, t = s[1] << 17;
+    s[2] ^= s[0]; s[3] ^= s[1]; s[1] ^= s[2]; s[0] ^= s[3]; s[2] ^= t; s[3] = rotl(s[3], 45);
+    return res;
+}
+double rng_uniform(Rng *r) { return (double)(rng_next(r) >> 11) * 0x1.0p-53; }
+double rng_normal(Rng *r)      /* Box-Muller, one value per call */
+{
+    double u1 = rng_uniform(r), u2 = rng_uniform(r);
+    if (u1 <= 0.0) u1 = 0x1.0p-53;
+    return sqrt(-2.0 * log(u1)) * cos(2.0 * M_PI * u2);
+}
+
+/* ---------------- lazy states ---------------- */
+void sim_pos(const Sim *S, int i, double t, double out[3])
+{
+    double dt = t - S->t0[i];
+    for (int a = 0; a < 3; a++) out[a] = S->x[3*i+a] + (S->v[3*i+a] + 0.5 * S->g[a] * dt) * dt;
+}
+void sim_vel(const Sim *S, int i, double t, double out[3])
+{
+    double dt = t - S->t0[i];
+    for (int a = 0; a < 3; a++) out[a] = S->v[3*i+a] + S->g[a] * dt;
+}
+static void advance(Sim *S, int i, double t)
+{
+    double dt = t - S->t0[i];
+    for (int a = 0; a < 3; a++) {
+        S->x[3*i+a] += (S->v[3*i+a] + 0.5 * S->g[a] * dt) * dt;
+        S->v[3*i+a] += S->g[a] * dt;
+    }
+    S->t0[i] = t;
+}
+
+double shift_of(double dx, double L) { return round(dx / L) * L; }
+
+void base_centre(const Sim *S, int b, double c[3])
+{
+    int ix = b / S->P.lz, iz = b % S->P.lz;
+    c[0] = ix + 0.5; c[1] = 0.5; c[2] = iz + 0.5;
+}
+
+/* pair (i,k): both evaluated at the later of their reference times; pure in the two states */
+double pair_event_time(const Sim *S, int i, int k, const double shift[3])
+{
+    double ti = S->t0[i], tk = S->t0[k];
+    double tr = ti > tk ? ti : tk, di = tr - ti, dk = tr - tk;
+    const double *xi = S->x + 3*i, *xk = S->x + 3*k, *vi = S->v + 3*i, *vk = S->v + 3*k;
+    double r[3], c[3];
+    if (S->gravity) {
+        for (int a = 0; a < 3; a++) {
+            r[a] = (xi[a] + (vi[a] + 0.5 * S->g[a] * di) * di) - (xk[a] + (vk[a] + 0.5 * S->g[a] * dk) * dk) - shift[a];
+            c[a] = (vi[a] + S->g[a] * di) - (vk[a] + S->g[a] * dk);
+        }
+    } else {
+        for (int a = 0; a < 3; a++) {
+            r[a] = (xi[a] + vi[a] * di) - (xk[a] + vk[a] * dk) - shift[a];
+            c[a] = vi[a] - vk[a];
+        }
+    }
+    double tau = pair_tau(r, c);
+    return tau == ED_INF ? ED_INF : tr + tau;
+}
+
+/* particle i against the base sphere centred at (bx, 0.5, bz) (unwrapped), from i's own state;
+ * T is the look-ahead window (absolute time), the result does not depend on it */
+double base_event_time(const Sim *S, int i, double bx, double bz, double Tabs)
+{
+    const double *xi = S->x + 3*i, *vi = S->v + 3*i;
+    double r[3] = { xi[0] - bx, xi[1] - 0.5, xi[2] - bz };
+    double T = Tabs - S->t0[i];
+    if (T < 0.0) T = 0.0;
+    if (T != ED_INF) {
+        double vmag = sqrt(dot3(vi, vi)), rmag = sqrt(dot3(r, r));
+        if (rmag - 1.0 > (vmag + 0.5 * T) * T) return ED_INF;   /* |g| = 1 */
+    }
+    double tau = base_tau(r, vi, S->g, T);
+    return tau == ED_INF ? ED_INF : S->t0[i] + tau;
+}
+
+/* ---------------- heap ---------------- */
+static inline void heap_swap(Sim *S, int a, int b)
+{
+    int32_t pa = S->heap[a], pb = S->heap[b];
+    S->heap[a] = pb; S->heap[b] = pa; S->hpos[pb] = a; S->hpos[pa] = b;
+}
+static void heap_up(Sim *S, int pos)
+{
+    while (pos > 0) {
+        int par = (pos - 1) >> 1;
+        if (S->key[S->heap[par]] <= S->key[S->heap[pos]]) break;
+        heap_swap(S, par, pos); pos = par;
+    }
+}
+static void heap_down(Sim *S, int pos)
+{
+    for (;;) {
+        int l = 2 * pos + 1, m = pos;
+        if (l < S->hn && S->key[S->heap[l]] < S->key[S->heap[m]]) m = l;
+        if (l + 1 < S->hn && S->key[S->heap[l + 1]] < S->key[S->heap[m]]) m = l + 1;
+        if (m == pos) break;
+        heap_swap(S, m, pos); pos = m;
+    }
+}
+static inline void heap_update(Sim *S, int i)
+{
+    double k = S->tcoll[i] < S->tcross[i] ? S->tcoll[i] : S->tcross[i];
+    double old = S->key[i];
+    S->key[i] = k;
+    if (!S->heap_live) return;
+    if (k < old) heap_up(S, S->hpos[i]); else if (k > old) heap_down(S, S->hpos[i]);
+}
+static void heap_build(Sim *S)
+{
+    S->hn = S->N;
+    for (int i = 0; i < S->N; i++) { S->heap[i] = i; S->hpos[i] = i; }
+    for (int p = S->hn / 2 - 1; p >= 0; p--) heap_down(S, p);
+}
+
+/* ---------------- cells ---------------- */
+static inline int cell_of(const Sim *S, const int32_t *U)
+{
+    int cx = imod(U[0], S->nc[0]);
+    int cy = S->per[1] ? imod(U[1], S->nc[1]) : U[1];
+    int cz = imod(U[2], S->nc[2]);
+    return (cx * S->nc[1] + cy) * S->nc[2] + cz;
+}
+static void cell_insert(Sim *S, int i)
+{
+    int c = cell_of(S, S->U + 3*i);
+    S->cell[i] = c; S->prev[i] = -1; S->next[i] = S->head[c];
+    if (S->head[c] >= 0) S->prev[S->head[c]] = i;
+    S->head[c] = i;
+}
+static void cell_remove(Sim *S, int i)
+{
+    int c = S->cell[i];
+    if (S->prev[i] >= 0) S->next[S->prev[i]] = S->next[i]; else S->head[c] = S->next[i];
+    if (S->next[i] >= 0) S->prev[S->next[i]] = S->prev[i];
+}
+static void cell_coord_init(Sim *S, int i)
+{
+    double p[3];
+    sim_pos(S, i, S->t, p);
+    for (int a = 0; a < 3; a++) {
+        int u = (int)floor(p[a] / S->w[a]);
+        if (!S->per[a]) { if (u < 0) u = 0; if (u > S->nc[a] - 1) u = S->nc[a] - 1; }
+        S->U[3*i+a] = u;
+    }
+}
+
+static void compute_cross(Sim *S, int i)
+{
+    double tnow = S->t - S->t0[i];
+    double best = ED_INF;
+    int ba = 0, bd = 0;
+    for (int a = 0; a < 3; a++) {
+        int u = S->U[3*i+a];
+        double lo = u * S->w[a], hi = (u + 1) * S->w[a];
+        if (!S->per[a]) { if (u == 0) lo = -ED_INF; if (u == S->nc[a] - 1) hi = ED_INF; }
+        int d = 0;
+        double tau = exit_tau(S->x[3*i+a], S->v[3*i+a], S->g[a], lo, hi, tnow, &d);
+        if (tau < best) { best = tau; ba = a; bd = d; }
+    }
+    S->tcross[i] = best == ED_INF ? ED_INF : S->t0[i] + best;
+    S->caxis[i] = (int8_t)ba; S->cdir[i] = (int8_t)bd;
+}
+
+static inline void consider(Sim *S, int i, int k)
+{
+    double sh[3];
+    for (int a = 0; a < 3; a++)
+        sh[a] = S->per[a] ? (double)fdiv(S->U[3*i+a] - S->U[3*k+a] + 1, S->nc[a]) * S->L[a] : 0.0;
+    double t = pair_event_time(S, i, k, sh);
+    if (t == ED_INF) return;
+    if (t < S->tcoll[i]) { S->tcoll[i] = t; S->partner[i] = k; S->pcnt[i] = S->cnt[k]; }
+    if (t < S->tcoll[k]) {
+        S->tcoll[k] = t; S->partner[k] = i; S->pcnt[k] = S->cnt[i];
+        if (t < S->key[k]) { S->key[k] = t; if (S->heap_live) heap_up(S, S->hpos[k]); }
+    }
+}
+
+static void scan_cell(Sim *S, int i, int c)
+{
+    for (int k = S->head[c]; k >= 0; k = S->next[k]) if (k != i) consider(S, i, k);
+}
+
+static void base_scan(Sim *S, int i)
+{
+    double W = S->tcoll[i] < S->tcross[i] ? S->tcoll[i] : S->tcross[i];
+    int ux = S->U[3*i], uz = S->U[3*i+2], lx = S->P.lx, lz = S->P.lz;
+    for (int dx = -1; dx <= 1; dx++)
+        for (int dz = -1; dz <= 1; dz++) {
+            int gx = ux + dx, gz = uz + dz;
+            double t = base_event_time(S, i, gx + 0.5, gz + 0.5, W);
+            if (t < S->tcoll[i]) {
+                S->tcoll[i] = t; S->partner[i] = -1 - (imod(gx, lx) * lz + imod(gz, lz));
+                W = t < S->tcross[i] ? t : S->tcross[i];
+            }
+        }
+}
+
+static void scan_full(Sim *S, int i)
+{
+    S->tcoll[i] = ED_INF; S->partner[i] = NONE;
+    const int32_t *U = S->U + 3*i;
+    int cx = imod(U[0], S->nc[0]), cz = imod(U[2], S->nc[2]);
+    int cy = S->per[1] ? imod(U[1], S->nc[1]) : U[1];
+    for (int dx = -1; dx <= 1; dx++) {
+        int x = S->per[0] ? imod(cx + dx, S->nc[0]) : cx + dx;
+        for (int dy = -1; dy <= 1; dy++) {
+            int y = cy + dy;
+            if (S->per[1]) y = imod(y, S->nc[1]); else if (y < 0 || y >= S->nc[1]) continue;
+            int base = (x * S->nc[1] + y) * S->nc[2];
+            for (int dz = -1; dz <= 1; dz++) scan_cell(S, i, base + imod(cz + dz, S->nc[2]));
+        }
+    }
+    if (S->geo == GEO_CHUTE && U[1] <= 1) base_scan(S, i);
+}
+
+/* after i moved by one cell along axis a in direction d: scan the newly adjacent layer */
+static void scan_layer(Sim *S, int i, int a, int d)
+{
+    int c[3], o[3];
+    const int32_t *U = S->U + 3*i;
+    c[0] = imod(U[0], S->nc[0]); c[2] = imod(U[2], S->nc[2]);
+    c[1] = S->per[1] ? imod(U[1], S->nc[1]) : U[1];
+    int b1 = (a + 1) % 3, b2 = (a + 2) % 3;
+    for (int p = -1; p <= 1; p++)
+        for (int q = -1; q <= 1; q++) {
+            o[a] = c[a] + d; o[b1] = c[b1] + p; o[b2] = c[b2] + q;
+            int ok = 1;
+            for (int m = 0; m < 3; m++) {
+                if (S->per[m]) o[m] = imod(o[m], S->nc[m]);
+                else if (o[m] < 0 || o[m] >= S->nc[m]) ok = 0;
+            }
+            if (ok) scan_cell(S, i, (o[0] * S->nc[1] + o[1]) * S->nc[2] + o[2]);
+        }
+}
+
+/* ---------------- TC model ---------------- */
+static int tc_recent(const Sim *S, int i, int32_t id, double t)
+{
+    const int32_t *rp = S->ring_p + (size_t)ED_RING * i;
+    const double *rt = S->ring_t + (size_t)ED_RING * i;
+    for (int k = 0; k < ED_RING; k++) if (rp[k] == id && t - rt[k] < S->P.tc) return 1;
+    return 0;
+}
+static void ring_push(Sim *S, int i, int32_t id, double t)
+{
+    int h = S->ring_h[i];
+    size_t o = (size_t)ED_RING * i + h;
+    if (S->ring_p[o] != NONE && t - S->ring_t[o] < S->P.tc) S->n_ring_overflow++;
+    S->ring_p[o] = id; S->ring_t[o] = t;
+    S->ring_h[i] = (uint8_t)((h + 1) % ED_RING);
+}
+
+/* ---------------- measurement hooks ---------------- */
+static inline void sym6(const double a[3], const double b[3], double s[6])
+{
+    s[0] = a[0]*b[0]; s[1] = a[1]*b[1]; s[2] = a[2]*b[2]; s[3] = a[0]*b[1]; s[4] = a[0]*b[2]; s[5] = a[1]*b[2];
+}
+static void fail_nonfinite(const Sim *S, int i, double t)
+{
+    (void)S;
+    fprintf(stderr, "edchute: error: non-finite velocity of particle %d at t=%.9g\n", i, t);
+    exit(EXIT_FAILURE_RUN);
+}
+
+void collide_pair(Sim *S, int i, int j, double t)
+{
+    advance(S, i, t); advance(S, j, t);
+    double *xi = S->x + 3*i, *xj = S->x + 3*j, *vi = S->v + 3*i, *vj = S->v + 3*j;
+    double r[3], n[3], dv[3];
+    for (int a = 0; a < 3; a++) {
+        r[a] = xi[a] - xj[a];
+        if (S->per[a]) r[a] -= shift_of(r[a], S->L[a]);
+        dv[a] = vi[a] - vj[a];
+    }
+    double dist = sqrt(dot3(r, r));
+    if (1.0 - dist > S->max_overlap) S->max_overlap = 1.0 - dist;
+    for (int a = 0; a < 3; a++) n[a] = r[a] / dist;
+    double vn = dot3(dv, n);
+    S->cnt[i]++; S->cnt[j]++;
+    if (!(vn < 0.0)) { S->n_grazing++; return; }
+    int elastic = S->P.tc_mode == TC_PARTICLE
+        ? (t - S->tlast[i] < S->P.tc || t - S->tlast[j] < S->P.tc)
+        : tc_recent(S, i, j, t);
+    double ee = elastic ? 1.0 : S->P.e;
+    double dpm = -0.5 * (1.0 + ee) * vn, dp[3];
+    for (int a = 0; a < 3; a++) dp[a] = dpm * n[a];
+    double dp2 = dot3(dp, dp);
+    double dKi = dot3(vi, dp) + 0.5 * dp2, dKj = -dot3(vj, dp) + 0.5 * dp2;
+    for (int a = 0; a < 3; a++) { vi[a] += dp[a]; vj[a] -= dp[a]; }
+    if (!isfinite(vi[0] + vi[1] + vi[2])) fail_nonfinite(S, i, t);
+    if (!isfinite(vj[0] + vj[1] + vj[2])) fail_nonfinite(S, j, t);
+    S->n_coll++; S->n_pair++; S->n_coll_interval++;
+    if (elastic) { S->n_tc++; S->n_tc_interval++; }
+    S->tlast[i] = t; S->tlast[j] = t;
+    if (S->P.tc_mode == TC_PAIR) { ring_push(S, i, j, t); ring_push(S, j, i, t); }
+    if (S->measure) {
+        double sig[6], Q[3], h = 0.5 * (dKi - dKj);
+        sym6(dp, r, sig);
+        for (int a = 0; a < 3; a++) Q[a] = h * r[a];
+        double yi = xi[1] + (S->geo == GEO_BOX ? S->yoff[i] : 0.0);
+        double loss = 0.25 * (1.0 - ee * ee) * vn * vn;
+        meas_contact(S, yi - r[1], yi, sig, Q, yi - 0.5 * r[1], loss);
+        if (S->geo == GEO_BOX) { S->M.box_vir += dot3(dp, r); S->M.box_ncoll++; }
+    }
+}
+
+void collide_base(Sim *S, int i, int b, double t)
+{
+    advance(S, i, t);
+    double *xi = S->x + 3*i, *vi = S->v + 3*i, c[3], r[3], n[3];
+    base_centre(S, b, c);
+    c[0] += shift_of(xi[0] - c[0], S->L[0]);
+    c[2] += shift_of(xi[2] - c[2], S->L[2]);
+    for (int a = 0; a < 3; a++) r[a] = xi[a] - c[a];
+    double dist = sqrt(dot3(r, r));
+    if (1.0 - dist > S->max_overlap) S->max_overlap = 1.0 - dist;
+    for (int a = 0; a < 3; a++) n[a] = r[a] / dist;
+    double vn = dot3(vi, n);
+    S->cnt[i]++;
+    if (!(vn < 0.0)) { S->n_grazing++; return; }
+    int32_t id = S->N + b;
+    int elastic = S->P.tc_mode == TC_PARTICLE ? (t - S->tlast[i] < S->P.tc) : tc_recent(S, i, id, t);
+    double ee = elastic ? 1.0 : S->P.e;
+    double dpm = -(1.0 + ee) * vn, dp[3];                      /* Eq. 1 */
+    for (int a = 0; a < 3; a++) dp[a] = dpm * n[a];
+    double dKi = dot3(vi, dp) + 0.5 * dot3(dp, dp);
+    for (int a = 0; a < 3; a++) vi[a] += dp[a];
+    if (!isfinite(vi[0] + vi[1] + vi[2])) fail_nonfinite(S, i, t);
+    S->n_coll++; S->n_base++; S->n_coll_interval++;
+    if (elastic) { S->n_tc++; S->n_tc_interval++; }
+    S->tlast[i] = t;
+    if (S->P.tc_mode == TC_PAIR) ring_push(S, i, id, t);
+    if (S->measure) {
+        double half[3], sig[6], Q[3];
+        for (int a = 0; a < 3; a++) { half[a] = 0.5 * r[a]; Q[a] = dKi * half[a]; }
+        sym6(dp, half, sig);
+        double loss = 0.5 * (1.0 - ee * ee) * vn * vn;
+        meas_contact(S, xi[1] - half[1], xi[1], sig, Q, xi[1] - half[1], loss);
+    }
+}
+
+/* ---------------- stepping ---------------- */
+double sim_next_time(const Sim *S) { return S->hn > 0 ? S->key[S->heap[0]] : ED_INF; }
+
+static void after_collision(Sim *S, int i, int j)
+{
+    compute_cross(S, i);
+    if (j >= 0) compute_cross(S, j);
+    scan_full(S, i);
+    heap_update(S, i);
+    if (j >= 0) { scan_full(S, j); heap_update(S, j); }
+}
+
+int sim_step(Sim *S, double tlimit)
+{
+    if (S->hn == 0) { S->t = tlimit; return 0; }
+    int i = S->heap[0];
+    double tk = S->key[i];
+    if (!(tk < tlimit)) { S->t = tlimit; return 0; }
+    double t = tk > S->t ? tk : S->t;
+    S->t = t;
+    S->n_events++;
+    if (S->tcross[i] <= S->tcoll[i]) {
+        int a = S->caxis[i], d = S->cdir[i];
+        cell_remove(S, i);
+        S->U[3*i+a] += d;
+        cell_insert(S, i);
+        S->n_cross++;
+        compute_cross(S, i);
+        scan_layer(S, i, a, d);
+        if (S->geo == GEO_CHUTE && S->U[3*i+1] <= 1) base_scan(S, i);
+        heap_update(S, i);
+        if (S->after_event) S->after_event(S, 0, i, -1, S->after_event_ctx);
+        return 1;
+    }
+    int p = S->partner[i];
+    if (p >= 0) {
+        if (S->cnt[p] != S->pcnt[i]) {           /* partner changed since prediction */
+            S->n_invalid++;
+            scan_full(S, i);
+            heap_update(S, i);
+            return 1;
+        }
+        int a = i < p ? i : p, b = i < p ? p : i;
+        collide_pair(S, a, b, t);
+        after_collision(S, a, b);
+        if (S->after_event) S->after_event(S, 1, a, b, S->after_event_ctx);
+    } else {
+        collide_base(S, i, -1 - p, t);
+        after_collision(S, i, -1);
+        if (S->after_event) S->after_event(S, 2, i, -1 - p, S->after_event_ctx);
+    }
+    return 1;
+}
+
+void sim_rebuild(Sim *S)
+{
+    for (int i = 0; i < S->N; i++) {
+        advance(S, i, S->t);
+        for (int a = 0; a < 3; a++) {
+            if (!S->per[a]) continue;
+            int m = fdiv(S->U[3*i+a], S->nc[a]);
+            if (m != 0) {
+                S->x[3*i+a] -= m * S->L[a];
+                S->U[3*i+a] -= m * S->nc[a];
+                if (a == 1) S->yoff[i] += m * S->L[a];
+            }
+        }
+    }
+    for (int c = 0; c < S->ncell; c++) S->head[c] = -1;
+    for (int i = S->N - 1; i >= 0; i--) cell_insert(S, i);
+    S->heap_live = 0;
+    for (int i = 0; i < S->N; i++) {
+        S->tcoll[i] = ED_INF; S->partner[i] = NONE;
+        compute_cross(S, i);
+        S->key[i] = S->tcross[i];
+    }
+    for (int i = 0; i < S->N; i++) { scan_full(S, i); heap_update(S, i); }
+    heap_build(S);
+    S->heap_live = 1;
+}
+
+/* change the inclination at the current time: sync under the old gravity, then rebuild */
+void sim_switch_gravity(Sim *S, double theta_deg)
+{
+    sim_rebuild(S);
+    sim_set_gravity(S, theta_deg);
+    sim_rebuild(S);
+}
+
+void sim_set_gravity(Sim *S, double theta_deg)
+{
+    double th = theta_deg * M_PI / 180.0;
+    S->g[0] = sin(th); S->g[1] = -cos(th); S->g[2] = 0.0;
+    S->gravity = 1;
+}
+
+double kinetic_energy(const Sim *S, double t, double *Tgran, double mom[3])
+{
+    double c[3], s[3] = {0, 0, 0}, s2 = 0.0;
+    for (int i = 0; i < S->N; i++) {
+        sim_vel(S, i, t, c);
+        for (int a = 0; a < 3; a++) { s[a] += c[a]; s2 += c[a] * c[a]; }
+    }
+    double N = S->N;
+    if (mom) for (int a = 0; a < 3; a++) mom[a] = s[a];
+    if (Tgran) *Tgran = (s2 - dot3(s, s) / N) / (3.0 * N);
+    return 0.5 * s2 / N;
+}
+
+/* ---------------- initialisation ---------------- */
+#define ALLOC(p, n) do { (p) = calloc((size_t)(n) > 0 ? (size_t)(n) : 1, sizeof *(p)); if (!(p)) goto oom; } while (0)
+
+int sim_init(Sim *S, const Params *P, char *err, size_t errlen)
+{
+    memset(S, 0, sizeof *S);
+    S->P = *P;
+    S->geo = P->geometry;
+    Rng rng;
+    rng_seed(&rng, P->seed);
+    if (S->geo == GEO_CHUTE) {
+        int nx = (int)floor(P->lx / 1.1 + 1e-12), nz = (int)floor(P->lz / 1.1 + 1e-12);
+        S->N = nx * nz * P->layers;
+        S->nbase = P->lx * P->lz;
+        S->per[0] = 1; S->per[1] = 0; S->per[2] = 1;
+        S->nc[0] = P->lx; S->nc[2] = P->lz;
+        double ytop = P->y_top > 0 ? P->y_top : ceil(2.5 * P->layers);
+        int rows = (int)ceil(fmax(ytop, 2.5 * P->layers)) + 2;
+        S->nc[1] = rows;
+        S->w[0] = S->w[1] = S->w[2] = 1.0;
+        S->L[0] = P->lx; S->L[1] = 0.0; S->L[2] = P->lz;
+        sim_set_gravity(S, P->theta_start);
+    } else {
+        S->N = P->n;
+        double Lb = cbrt(P->n * M_PI / (6.0 * P->nu));
+        int nc = (int)floor(Lb);
+        if (nc < 4) { snprintf(err, errlen, "--n %d at --nu %g gives a box of side %.3f < 4", P->n, P->nu, Lb); return -1; }
+        for (int a = 0; a < 3; a++) { S->per[a] = 1; S->nc[a] = nc; S->w[a] = Lb / nc; S->L[a] = S->w[a] * nc; }
+        S->g[0] = S->g[1] = S->g[2] = 0.0; S->gravity = 0;
+    }
+    S->ncell = S->nc[0] * S->nc[1] * S->nc[2];
+    int N = S->N;
+    ALLOC(S->x, 3*N); ALLOC(S->v, 3*N); ALLOC(S->t0, N); ALLOC(S->U, 3*N);
+    ALLOC(S->cell, N); ALLOC(S->head, S->ncell); ALLOC(S->next, N); ALLOC(S->prev, N); ALLOC(S->yoff, N);
+    ALLOC(S->tcoll, N); ALLOC(S->tcross, N); ALLOC(S->partner, N); ALLOC(S->pcnt, N); ALLOC(S->cnt, N);
+    ALLOC(S->caxis, N); ALLOC(S->cdir, N); ALLOC(S->heap, N); ALLOC(S->hpos, N); ALLOC(S->key, N);
+    ALLOC(S->tlast, N); ALLOC(S->ring_p, (size_t)ED_RING * N); ALLOC(S->ring_t, (size_t)ED_RING * N);
+    ALLOC(S->ring_h, N);
+    for (int i = 0; i < N; i++) S->tlast[i] = -ED_INF;
+    for (size_t k = 0; k < (size_t)ED_RING * N; k++) { S->ring_p[k] = NONE; S->ring_t[k] = -ED_INF; }
+    if (S->geo == GEO_CHUTE) {
+        int nx = (int)floor(P->lx / 1.1 + 1e-12), nz = (int)floor(P->lz / 1.1 + 1e-12);
+        for (int j = 0; j < P->layers; j++)
+            for (int ii = 0; ii < nx; ii++)
+                for (int l = 0; l < nz; l++) {
+                    int i = (j * nx + ii) * nz + l;
+                    S->x[3*i] = 0.55 + 1.1 * ii; S->x[3*i+1] = 1.6 + 1.1 * j; S->x[3*i+2] = 0.55 + 1.1 * l;
+                }
+        for (int i = 0; i < N; i++) for (int a = 0; a < 3; a++) S->v[3*i+a] = rng_normal(&rng);
+    } else {
+        double Lb = S->L[0];
+        if (P->nu <= 0.25) {                 /* random sequential insertion */
+            for (int i = 0; i < N; i++) {
+                for (int att = 0;; att++) {
+                    if (att > 100000) { snprintf(err, errlen, "could not place particle %d at --nu %g", i, P->nu); return -1; }
+                    double p[3] = { rng_uniform(&rng) * Lb, rng_uniform(&rng) * Lb, rng_uniform(&rng) * Lb };
+                    int ok = 1;
+                    for (int k = 0; k < i && ok; k++) {
+                        double d2 = 0;
+                        for (int a = 0; a < 3; a++) { double d = p[a] - S->x[3*k+a]; d -= shift_of(d, Lb); d2 += d * d; }
+                        if (d2 < 1.0 + 1e-9) ok = 0;
+                    }
+                    if (ok) { for (int a = 0; a < 3; a++) S->x[3*i+a] = p[a]; break; }
+                }
+            }
+        } else {                             /* fcc lattice, left to melt */
+            int k = (int)ceil(cbrt(N / 4.0) - 1e-9);
+            while (4 * k * k * k < N) k++;
+            double a0 = Lb / k;
+            if (a0 / sqrt(2.0) < 1.0 + 1e-9) { snprintf(err, errlen, "--nu %g too dense for an fcc start with --n %d", P->nu, N); return -1; }
+            static const double bas[4][3] = { {0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5} };
+            int i = 0;
+            for (int cx = 0; cx < k && i < N; cx++)
+                for (int cy = 0; cy < k && i < N; cy++)
+                    for (int cz = 0; cz < k && i < N; cz++)
+                        for (int b = 0; b < 4 && i < N; b++, i++) {
+                            S->x[3*i] = (cx + bas[b][0] + 0.25) * a0;
+                            S->x[3*i+1] = (cy + bas[b][1] + 0.25) * a0;
+                            S->x[3*i+2] = (cz + bas[b][2] + 0.25) * a0;
+                        }
+        }
+        double m[3] = {0, 0, 0}, s2 = 0;
+        for (int i = 0; i < N; i++) for (int a = 0; a < 3; a++) { S->v[3*i+a] = rng_normal(&rng); m[a] += S->v[3*i+a]; }
+        for (int i = 0; i < N; i++) for (int a = 0; a < 3; a++) { S->v[3*i+a] -= m[a] / N; s2 += S->v[3*i+a] * S->v[3*i+a]; }
+        double sc = sqrt(3.0 * N / s2);
+        for (int i = 0; i < N; i++) for (int a = 0; a < 3; a++) S->v[3*i+a] *= sc;
+    }
+    S->t = 0.0;
+    for (int i = 0; i < N; i++) { S->t0[i] = 0.0; cell_coord_init(S, i); }
+    meas_init(&S->M, S);
+    if (!S->M.acc) goto oom;
+    sim_rebuild(S);
+    return 0;
+oom:
+    snprintf(err, errlen, "out of memory");
+    return -1;
+}
+
+void sim_free(Sim *S)
+{
+    free(S->x); free(S->v); free(S->t0); free(S->U); free(S->cell); free(S->head); free(S->next);
+    free(S->prev); free(S->yoff); free(S->tcoll); free(S->tcross); free(S->partner); free(S->pcnt);
+    free(S->cnt); free(S->caxis); free(S->cdir); free(S->heap); free(S->hpos); free(S->key);
+    free(S->tlast); free(S->ring_p); free(S->ring_t); free(S->ring_h);
+    meas_free(&S->M);
+    memset(S, 0, sizeof *S);
+}
