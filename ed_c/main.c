@@ -106,7 +106,7 @@ static void validate(const Params *P)
     if (!(P->theta >= 0.0 && P->theta < 90.0)) die(EXIT_BADINPUT, "--theta must be in [0, 90), got %g", P->theta);
     if (!(P->theta_start >= 0.0 && P->theta_start < 90.0)) die(EXIT_BADINPUT, "--theta-start must be in [0, 90), got %g", P->theta_start);
     if (!(P->t_start >= 0.0)) die(EXIT_BADINPUT, "--t-start must be >= 0, got %g", P->t_start);
-    if (!(P->t_avg_start >= P->t_start)) die(EXIT_BADINPUT, "times out of order: need t_start <= t_avg_start < t_end (t_start=%g, t_avg_start=%g)", P->t_start, P->t_avg_start);
+    if (!(P->t_avg_start >= (P->geometry == GEO_CHUTE ? P->t_start : 0.0))) die(EXIT_BADINPUT, "times out of order: need t_start <= t_avg_start < t_end (t_start=%g, t_avg_start=%g)", P->t_start, P->t_avg_start);
     if (!(P->t_end > P->t_avg_start)) die(EXIT_BADINPUT, "times out of order: need t_start <= t_avg_start < t_end (t_avg_start=%g, t_end=%g)", P->t_avg_start, P->t_end);
     if (!(P->dt_series > 0.0)) die(EXIT_BADINPUT, "--dt-series must be > 0, got %g", P->dt_series);
     if (!(P->dt_sample > 0.0)) die(EXIT_BADINPUT, "--dt-sample must be > 0, got %g", P->dt_sample);

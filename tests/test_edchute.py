@@ -1,0 +1,221 @@
+"""Tests of the hard-sphere event-driven program ed_c/edchute (issue 3): bad input, the profile
+schema of docs/data-format.md section 3, inelastic-collapse stop, and resume after a kill."""
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+EXE = ROOT / "ed_c" / "edchute"
+
+SHORT = ["--layers", "4", "--t-start", "1", "--t-avg-start", "2", "--t-end", "4",
+         "--dt-sample", "0.1", "--n-blocks", "2", "--checkpoint-every", "1", "--quiet"]
+
+PROFILE_SCALARS = ["n", "nu", "vx", "T", "P", "tau_xy", "q_y", "Gamma"]
+PROFILE_VECTORS = ["v", "q_s", "q_c", "q"]
+PROFILE_TENSORS = ["sigma_s", "sigma_c", "sigma"]
+ROOT_ATTRS = ["schema_version", "model", "theta_deg", "e", "holdup", "lx", "lz", "n_flow", "layers",
+              "seed", "theta_start_deg", "t_start", "t_avg_start", "t_end", "tc", "tc_mode",
+              "n_collisions", "n_tc_elastic", "dt_sample", "geometry", "git_commit", "complete",
+              "created_by"]
+
+
+@pytest.fixture(scope="session")
+def exe():
+    subprocess.run(["make", "-s", "-C", str(ROOT / "ed_c")], check=True)
+    return str(EXE)
+
+
+def run(exe, args, **kw):
+    return subprocess.run([exe] + args, capture_output=True, text=True, timeout=120, **kw)
+
+
+BAD = [
+    ["--e", "0"], ["--e", "1.5"], ["--e", "abc"], ["--theta", "90"], ["--theta", "-1"],
+    ["--theta-start", "95"], ["--t-start", "10", "--t-avg-start", "5"],
+    ["--t-avg-start", "100", "--t-end", "50"], ["--t-start", "-1"], ["--dt-series", "0"],
+    ["--dt-sample", "-0.1"], ["--n-blocks", "1"], ["--lx", "3"], ["--lz", "2.5"], ["--layers", "0"],
+    ["--tc", "-1e-5"], ["--tc-mode", "both"], ["--geometry", "sphere"], ["--y-top", "2.5"],
+    ["--checkpoint-every", "0"], ["--geometry", "box", "--nu", "0.8"], ["--geometry", "box", "--n", "20"],
+    ["--t-avg-start", "10", "--t-end", "10.2", "--n-blocks", "5"], ["--frobnicate"], ["stray"],
+    ["--theta"],
+]
+
+
+@pytest.mark.parametrize("args", BAD, ids=[" ".join(a) for a in BAD])
+def test_bad_input(exe, tmp_path, args):
+    out = tmp_path / "x.h5"
+    r = run(exe, ["--out", str(out)] + args)
+    assert r.returncode != 0
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("edchute: error:"), r.stderr
+    assert not out.exists() and not Path(str(out) + ".ckpt").exists()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_bad_output_paths(exe, tmp_path):
+    r = run(exe, SHORT)                                        # no --out
+    assert r.returncode != 0 and len(r.stderr.strip().splitlines()) == 1
+    r = run(exe, ["--out", str(tmp_path / "missing" / "x.h5")] + SHORT)
+    assert r.returncode != 0 and len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "missing").exists()
+    existing = tmp_path / "old.h5"
+    existing.write_bytes(b"keep me")
+    r = run(exe, ["--out", str(existing)] + SHORT)
+    assert r.returncode != 0 and len(r.stderr.strip().splitlines()) == 1
+    assert existing.read_bytes() == b"keep me"
+    r = run(exe, ["--out", str(tmp_path / "none.h5"), "--resume"])
+    assert r.returncode != 0 and len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "none.h5").exists()
+
+
+def test_help(exe):
+    r = run(exe, ["--help"])
+    assert r.returncode == 0
+    for opt in ["--out", "--overwrite", "--theta", "--theta-start", "--t-start", "--e", "--layers",
+                "--lx", "--lz", "--seed", "--t-avg-start", "--t-end", "--dt-series", "--dt-sample",
+                "--n-blocks", "--y-top", "--tc", "--tc-mode", "--geometry", "--n", "--nu",
+                "--checkpoint-every", "--resume"]:
+        assert opt + " " in r.stdout, opt
+
+
+@pytest.fixture(scope="module")
+def short_run(exe, tmp_path_factory):
+    out = tmp_path_factory.mktemp("short") / "run.h5"
+    r = run(exe, ["--out", str(out)] + SHORT)
+    assert r.returncode == 0, r.stderr
+    return out
+
+
+def test_schema(short_run):
+    with h5py.File(short_run, "r") as f:
+        for a in ROOT_ATTRS:
+            assert a in f.attrs, a
+        assert f.attrs["model"] == "hard" and f.attrs["schema_version"] == 1
+        assert bool(f.attrs["complete"]) and f.attrs["geometry"] == "chute"
+        N = int(f.attrs["n_flow"])
+        assert N == 9 * 9 * 4 and f.attrs["holdup"] == pytest.approx(N / 100)
+        assert f.attrs["n_collisions"] > 0 and 0 <= f.attrs["n_tc_elastic"] <= f.attrs["n_collisions"]
+        for res, dy in (("fine", 0.1), ("coarse", 1.0)):
+            g = f["profiles/" + res]
+            assert g.attrs["dy"] == pytest.approx(dy) and g.attrs["n_blocks"] == 2
+            assert g.attrs["kind"] == "strip" and g.attrs["y_top"] == 10
+            ny = int(round(10 / dy))
+            assert g["y"].shape == (ny,)
+            np.testing.assert_allclose(g["y"][:], (np.arange(ny) + 0.5) * dy)
+            shapes = {**{k: (ny,) for k in PROFILE_SCALARS}, **{k: (ny, 3) for k in PROFILE_VECTORS},
+                      **{k: (ny, 3, 3) for k in PROFILE_TENSORS}}
+            for k, shp in shapes.items():
+                assert g[k].shape == shp, k
+                assert g[k + "_err"].shape == shp, k
+                assert g["blocks/" + k].shape == (2,) + shp, k
+                assert g[k].dtype == np.float64
+            # value = mean of block values; P = tr(sigma)/3; tau_xy = sigma_xy; q_y = q[:, 1]
+            np.testing.assert_allclose(g["n"][:], g["blocks/n"][:].mean(axis=0))
+            sig = g["sigma"][:]
+            np.testing.assert_allclose(sig, g["sigma_s"][:] + g["sigma_c"][:], atol=1e-12)
+            np.testing.assert_allclose(g["P"][:], np.trace(sig, axis1=1, axis2=2) / 3, atol=1e-12)
+            np.testing.assert_allclose(g["tau_xy"][:], sig[:, 0, 1], atol=1e-12)
+            np.testing.assert_allclose(g["q_y"][:], g["q"][:, 1], atol=1e-12)
+            np.testing.assert_allclose(g["q"][:], g["q_s"][:] + g["q_c"][:], atol=1e-12)
+            nonempty = g["n"][:] > 0
+            np.testing.assert_allclose(g["vx"][nonempty], g["v"][nonempty, 0])
+            assert np.all(np.isnan(g["T"][~nonempty]))
+            assert np.all(g["Gamma"][:] >= 0) and np.all(g["nu"][:] >= 0)
+            # the strips hold (almost) every sphere; volume = pi/6 per centre
+            dyv = g.attrs["dy"]
+            held = (g["n"][:] * 100 * dyv).sum()
+            assert 0.97 * N < held <= N * (1 + 1e-12)
+            assert (g["nu"][:] * 100 * dyv).sum() == pytest.approx(held * np.pi / 6, rel=3e-3)
+        fine, coarse = f["profiles/fine"], f["profiles/coarse"]
+        # coarse strips are unions of ten fine strips: contact sums agree
+        for k in ("sigma_c", "Gamma"):
+            b = fine["blocks/" + k][:]
+            b = b.reshape((2, 10, 10) + b.shape[2:]).mean(axis=2)
+            np.testing.assert_allclose(coarse["blocks/" + k][:], b, rtol=1e-9, atol=1e-12)
+        ts = f["timeseries"]
+        S = int(np.floor(4 / 0.5)) + 1
+        for k in ("t", "ke_per_particle", "T", "collisions", "tc_elastic"):
+            assert ts[k].shape == (S,), k
+        np.testing.assert_allclose(ts["t"][:], np.arange(S) * 0.5)
+        assert ts["collisions"][:].sum() == f.attrs["n_collisions"]
+        assert ts["tc_elastic"][:].sum() == f.attrs["n_tc_elastic"]
+        F = 20
+        assert f["diffusion/t"].shape == (F,) and f["diffusion/y"].shape == (F, N)
+        np.testing.assert_allclose(f["diffusion/t"][:], 2 + 0.1 * np.arange(F))
+        assert np.all(f["diffusion/y"][:] > 1.0)
+
+
+def test_box_mode(exe, tmp_path):
+    out = tmp_path / "box.h5"
+    r = run(exe, ["--out", str(out), "--geometry", "box", "--n", "256", "--nu", "0.3", "--e", "1",
+                  "--t-avg-start", "2", "--t-end", "12", "--quiet"])
+    assert r.returncode == 0, r.stderr
+    with h5py.File(out, "r") as f:
+        assert f.attrs["geometry"] == "box" and bool(f.attrs["complete"])
+        nu, T, P = f.attrs["nu"], f.attrs["temperature"], f.attrs["pressure"]
+        n = 6 * nu / np.pi
+        Zcs = (1 + nu + nu**2 - nu**3) / (1 - nu) ** 3
+        assert T == pytest.approx(1.0, rel=1e-6)                 # elastic: T stays 1
+        assert P / (n * T) == pytest.approx(Zcs, rel=0.05)
+        assert f.attrs["collisions_per_particle_per_time"] > 0
+
+
+def test_collapse_stops_with_valid_file(exe, tmp_path):
+    out = tmp_path / "c.h5"
+    r = run(exe, ["--out", str(out), "--layers", "4", "--theta", "0", "--theta-start", "0",
+                  "--e", "0.5", "--tc", "0", "--t-start", "0", "--t-avg-start", "1", "--t-end", "50",
+                  "--quiet"])
+    assert r.returncode == 3, r.stderr
+    assert "collapse" in r.stderr
+    with h5py.File(out, "r") as f:
+        assert not bool(f.attrs["complete"])
+        assert "collapse" in f.attrs["stop_reason"]
+
+
+def _same_files(a, b):
+    skip = {"wall_seconds"}
+    with h5py.File(a, "r") as fa, h5py.File(b, "r") as fb:
+        assert set(fa.attrs) - skip == set(fb.attrs) - skip
+        for k in fa.attrs:
+            if k not in skip:
+                assert np.array_equal(fa.attrs[k], fb.attrs[k]), k
+        names = []
+        fa.visititems(lambda n, o: names.append(n) if isinstance(o, h5py.Dataset) else None)
+        assert len(names) > 90
+        for n in names:
+            x, y = fa[n][()], fb[n][()]
+            assert x.shape == y.shape, n
+            assert np.array_equal(x, y, equal_nan=True), n
+
+
+def test_resume_after_kill(exe, tmp_path):
+    args = ["--t-avg-start", "15", "--t-end", "25", "--checkpoint-every", "2", "--quiet"]
+    full = tmp_path / "full.h5"
+    r = run(exe, ["--out", str(full)] + args)
+    assert r.returncode == 0, r.stderr
+    part = tmp_path / "part.h5"
+    ck = Path(str(part) + ".ckpt")
+    p = subprocess.Popen([exe, "--out", str(part)] + args, stderr=subprocess.PIPE)
+    deadline = time.time() + 60
+    while not ck.exists() and time.time() < deadline and p.poll() is None:
+        time.sleep(0.02)
+    time.sleep(0.3)
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    assert p.returncode == -signal.SIGKILL, "the run ended before it could be killed"
+    with h5py.File(part, "r") as f:                          # a killed run leaves a readable file
+        assert not bool(f.attrs["complete"])
+        assert f["timeseries/t"].shape[0] >= 3
+    r = run(exe, ["--out", str(part), "--resume", "--quiet"])
+    assert r.returncode == 0, r.stderr
+    assert not ck.exists()
+    _same_files(full, part)
+    # options given on resume must match the checkpoint
+    r = run(exe, ["--out", str(part), "--resume", "--e", "0.8"])
+    assert r.returncode != 0
