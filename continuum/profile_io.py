@@ -1,20 +1,19 @@
 """Profile files (docs/data-format.md §3): write a continuum solution, read a particle profile's
-base condition. Writing is atomic (temporary file in the target directory, renamed when complete),
-so a failure never leaves an output file behind.
+base condition. Reading, writing (atomic: temporary file renamed when complete) and the code
+version come from `analysis.schema`, the project's one implementation of the file contract.
 """
 
 from __future__ import annotations
 
 import math
 import os
-import subprocess
-import tempfile
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
-import h5py
 import numpy as np
+
+from analysis.errors import AnalysisError
+from analysis.schema import Profile, ProfileGroup, git_commit, read_profile, write_profile
 
 from .solver import WALL_Y, ChuteSolution
 
@@ -25,28 +24,6 @@ FIELDS = ("y", "nu", "n", "vx", "T", "P", "tau_xy", "q_y", "Gamma", "mu", "kappa
 
 class ProfileFileError(ValueError):
     """A profile file that cannot be read or written."""
-
-
-def git_commit() -> str:
-    """HEAD of the repository holding this code (+ '-dirty'), 'unknown' outside one (read-only git)."""
-    here = Path(__file__).resolve().parent
-    try:
-        head = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True,
-                              text=True, check=True, timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(here), "status", "--porcelain", "--", "."],
-                               capture_output=True, text=True, check=True, timeout=10).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-    return head + ("-dirty" if dirty else "")
-
-
-def _set_attr(obj: h5py.HLObject, key: str, value: Any) -> None:
-    if isinstance(value, str):
-        obj.attrs.create(key, value, dtype=h5py.string_dtype("utf-8"))
-    elif isinstance(value, (bool, np.bool_)):
-        obj.attrs[key] = np.int8(bool(value))
-    else:
-        obj.attrs[key] = value
 
 
 def solution_attrs(sol: ChuteSolution, theta_deg: float, e: float, holdup: float) -> dict[str, Any]:
@@ -65,27 +42,13 @@ def solution_attrs(sol: ChuteSolution, theta_deg: float, e: float, holdup: float
 
 def write_solution(path: str | os.PathLike, sol: ChuteSolution, attrs: dict[str, Any]) -> None:
     """/profiles/fine, kind = "pointwise": the wall point and the solver's cell centres."""
-    target = Path(path)
-    directory = target.parent if str(target.parent) else Path(".")
-    if not directory.is_dir():
-        raise ProfileFileError(f"{target}: directory {directory} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
-    os.close(fd)
+    fine = ProfileGroup(
+        attrs={"kind": "pointwise", "dy": 0.0, "n_blocks": 0, "y_top": float(math.ceil(sol.y[-1]))},
+        data={name: np.asarray(getattr(sol, name), dtype=float) for name in FIELDS})
     try:
-        with h5py.File(tmp, "w") as f:
-            for k, v in attrs.items():
-                _set_attr(f, k, v)
-            g = f.create_group("profiles").create_group("fine")
-            for k, v in {"kind": "pointwise", "dy": 0.0, "n_blocks": 0,
-                         "y_top": float(math.ceil(sol.y[-1]))}.items():
-                _set_attr(g, k, v)
-            for name in FIELDS:
-                g.create_dataset(name, data=np.asarray(getattr(sol, name), dtype=float))
-        os.replace(tmp, target)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+        write_profile(path, Profile(path=str(path), attrs=attrs, groups={"fine": fine}))
+    except AnalysisError as exc:
+        raise ProfileFileError(str(exc)) from None
 
 
 @dataclass(frozen=True)
@@ -104,33 +67,24 @@ def read_particle_base(path: str | os.PathLike, base_y: float = WALL_Y) -> Parti
     """theta, e, hold-up from the root attributes; the base values from /profiles/coarse, the
     strip [base_y, base_y + dy) (dy = 1: the first coarse strip above the base sphere tops at
     y = 1, centre 1.5), falling back to /profiles/fine averaged over the same slab."""
-    p = Path(path)
-    if not p.is_file():
-        raise ProfileFileError(f"{p}: no such file")
     try:
-        f = h5py.File(p, "r")
-    except OSError as exc:
-        raise ProfileFileError(f"{p}: not an HDF5 file ({exc})") from None
-    with f:
-        a = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
-        if int(a.get("schema_version", -1)) != SCHEMA_VERSION:
-            raise ProfileFileError(f"{p}: not a schema_version {SCHEMA_VERSION} profile file")
-        if a.get("model") not in ("hard", "soft"):
-            raise ProfileFileError(f"{p}: model {a.get('model')!r} is not a particle model")
-        for k in ("theta_deg", "e", "holdup"):
-            if k not in a:
-                raise ProfileFileError(f"{p}: missing root attribute {k}")
-        prof = f.get("profiles")
-        name = "coarse" if prof is not None and "coarse" in prof else "fine"
-        if prof is None or name not in prof:
-            raise ProfileFileError(f"{p}: no /profiles/coarse or /profiles/fine")
-        g = prof[name]
-        try:
-            y = g["y"][()]
-            cols = {k: g[k][()] for k in ("vx", "T", "q_y", "n")}
-        except KeyError as exc:
-            raise ProfileFileError(f"{p}: /profiles/{name} lacks {exc}") from None
-        dy = float(g.attrs.get("dy", y[1] - y[0]))
+        prof = read_profile(path)
+    except AnalysisError as exc:
+        raise ProfileFileError(str(exc)) from None
+    p, a = path, prof.attrs
+    if a.get("model") not in ("hard", "soft"):
+        raise ProfileFileError(f"{p}: model {a.get('model')!r} is not a particle model")
+    for k in ("theta_deg", "e", "holdup"):
+        if k not in a:
+            raise ProfileFileError(f"{p}: missing root attribute {k}")
+    name = "coarse" if prof.coarse is not None else "fine"
+    g = prof.groups[name]
+    y = g.data["y"]
+    missing = [k for k in ("vx", "T", "q_y", "n") if k not in g.data]
+    if missing:
+        raise ProfileFileError(f"{p}: /profiles/{name} lacks {missing[0]}")
+    cols = {k: g.data[k] for k in ("vx", "T", "q_y", "n")}
+    dy = float(g.attrs.get("dy", y[1] - y[0]))
     width = 1.0
     sel = (y - 0.5 * dy >= base_y - 1e-9) & (y + 0.5 * dy <= base_y + width + 1e-9)
     if not np.any(sel):

@@ -204,13 +204,17 @@ def test_cli_from_profile_takes_the_first_coarse_strip(tmp_path):
     with h5py.File(prof, "w") as f:
         f.attrs.update({"schema_version": 1, "model": "hard", "theta_deg": 14.5, "e": 0.9,
                         "holdup": 9.72})
-        g = f.create_group("profiles/coarse")
-        g.attrs["dy"] = 1.0
-        g["y"] = y
-        g["n"] = np.where(y < 12, 0.9, 0.0)
-        g["vx"] = 0.8 + 0.1 * y
-        g["T"] = np.where(y == 1.5, 0.45, 0.3)
-        g["q_y"] = np.zeros_like(y)
+        # a contract-complete profile file (§3): both groups with every required dataset
+        for name, dy in (("coarse", 1.0), ("fine", 0.1)):
+            yy = np.arange(0.5 * dy, 30.0, dy)
+            g = f.create_group(f"profiles/{name}")
+            g.attrs["dy"] = dy
+            g["y"] = yy
+            g["n"] = np.where(yy < 12, 0.9, 0.0)
+            g["vx"] = 0.8 + 0.1 * yy
+            g["T"] = np.where(np.isclose(yy, 1.5), 0.45, 0.3) if name == "coarse" else np.full_like(yy, 0.3)
+            for d in ("nu", "P", "tau_xy", "q_y", "Gamma"):
+                g[d] = np.zeros_like(yy)
     out = tmp_path / "c.h5"
     assert main(["solve", "--from-profile", str(prof), "--cells", "100", "-o", str(out)]) == 0
     with h5py.File(out) as f:
