@@ -11,6 +11,7 @@
 #endif
 #define ED_VERSION "edchute 1.0"
 #define ED_INF ((double)INFINITY)
+#define ED_KEV 4           /* collisions remembered per particle */
 #define ED_RING 8          /* recent partners remembered per particle (tc-mode pair) */
 
 enum { GEO_CHUTE = 0, GEO_BOX = 1 };
@@ -39,8 +40,20 @@ typedef struct Params {
 void params_default(Params *P);
 
 /* ---- pure event-time kernels (roots.c) ---- */
-/* time until |r + v t| = 1 for approaching pair, 0 if overlapped and approaching, INF if none */
-double pair_tau(const double r[3], const double v[3]);
+/* time until |r + v t| = 1 for an approaching pair, 0 if overlapped and approaching, INF if none.
+ * |r + v t|^2 = 1:  a t^2 + 2 b t + c = 0, a = v.v, b = r.v, c = r.r - 1; approaching only
+ * (b < 0); smaller root in the cancellation-free form c / (-b + sqrt(b^2 - ac)). */
+static inline double pair_tau(const double r[3], const double v[3])
+{
+    double b = r[0] * v[0] + r[1] * v[1] + r[2] * v[2];
+    if (b >= 0.0) return ED_INF;
+    double c = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] - 1.0;
+    if (c <= 0.0) return 0.0;                 /* overlapped (or touching) and approaching */
+    double a = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    double disc = b * b - a * c;
+    if (disc <= 0.0) return ED_INF;           /* misses (grazing within round-off) */
+    return c / (-b + sqrt(disc));
+}
 /* earliest t in [0, T] with |r + v t + g t^2/2| <= 1 entered from outside (or 0 if overlapped and
  * approaching); INF if none in [0, T].  The returned value does not depend on T. */
 double base_tau(const double r[3], const double v[3], const double g[3], double T);
@@ -81,15 +94,20 @@ typedef struct Sim {
     double *x, *v, *t0;        /* state at t0 (x unwrapped within epoch) */
     int32_t *U;                /* unwrapped cell coordinates [3N] */
     int32_t *cell, *head, *next, *prev;
+    int32_t *nbr;              /* 27 neighbour cells per cell (-1 padded) */
     double *yoff;              /* box: accumulated y image offset (unwrapped y = x[1] + yoff) */
     /* events */
-    double *tcoll, *tcross;
-    int32_t *partner;          /* >= 0 flowing, < 0 base: -1-b, INT32_MIN none */
-    uint32_t *pcnt, *cnt;
+    /* per particle: its ED_KEV earliest known collisions, sorted (partner >= 0 flowing, < 0 base
+     * -1-b), with the partner's collision counter at prediction; events at or after hor[i] are
+     * not known; tcoll[i] = earliest known (INF if none) */
+    double *tcoll, *tcross, *ev_t, *hor;
+    int32_t *ev_p;
+    uint32_t *ev_c, *cnt;
+    uint8_t *ev_n;
     int8_t *caxis, *cdir;
     /* heap */
     int32_t *heap, *hpos;
-    double *key;
+    double *key, *hkey;
     int hn, heap_live;
     /* TC */
     double *tlast;
@@ -97,7 +115,7 @@ typedef struct Sim {
     double *ring_t;
     uint8_t *ring_h;
     /* stats */
-    uint64_t n_events, n_coll, n_pair, n_base, n_cross, n_tc, n_invalid, n_ring_overflow, n_grazing;
+    uint64_t n_events, n_coll, n_pair, n_base, n_cross, n_tc, n_invalid, n_rescan, n_ring_overflow, n_grazing;
     uint64_t n_coll_interval, n_tc_interval;
     double max_overlap;        /* largest 1 - distance seen at a collision */
     Meas M;

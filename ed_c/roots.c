@@ -8,20 +8,6 @@ static inline double dot3(const double a[3], const double b[3])
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 
-/* |r + v t|^2 = 1:  a t^2 + 2 b t + c = 0, a = v.v, b = r.v, c = r.r - 1.
- * Approaching only (b < 0); smaller root in the cancellation-free form c / (-b + sqrt(b^2 - ac)). */
-double pair_tau(const double r[3], const double v[3])
-{
-    double b = dot3(r, v);
-    if (b >= 0.0) return ED_INF;
-    double c = dot3(r, r) - 1.0;
-    if (c <= 0.0) return 0.0;                 /* overlapped (or touching) and approaching */
-    double a = dot3(v, v);
-    double disc = b * b - a * c;
-    if (disc <= 0.0) return ED_INF;           /* misses (grazing within round-off) */
-    return c / (-b + sqrt(disc));
-}
-
 /* ---------------- quartic f(t) = |p(t)|^2 - 1, p = r + v t + g t^2/2 ---------------- */
 typedef struct { double r[3], v[3], g[3], off; } Traj;
 
@@ -99,14 +85,29 @@ static int quad_roots(double A, double B, double C, double *r1, double *r2)
     return 2;
 }
 
-/* Stationary points of f on (0, inf): roots of the cubic h, bracketed by the roots of h'. */
-static int f_stationary(const Traj *q, double out[3])
+/* Earliest entry into contact in [0, T]: f is split into monotone pieces at its stationary points
+ * (roots of the cubic h = f'/2, each bracketed between consecutive roots of the quadratic h'); an
+ * entry is a piece with F(start) > 0 >= F(end).  Pieces are visited in time order and a
+ * stationary point is only solved for when needed; the root is always refined on its whole
+ * piece, so its value does not depend on T. */
+double base_tau(const double r[3], const double v[3], const double g[3], double T)
 {
-    double gg = dot3(q->g, q->g), vg = dot3(q->v, q->g), vv = dot3(q->v, q->v), rg = dot3(q->r, q->g);
-    double rv = dot3(q->r, q->v);
+    Traj q;
+    for (int a = 0; a < 3; a++) { q.r[a] = r[a]; q.v[a] = v[a]; q.g[a] = g[a]; }
+    double f0 = dot3(r, r) - 1.0;
+    double h0 = dot3(r, v);
+    if (f0 <= 0.0 && h0 < 0.0) return 0.0;         /* overlapped/touching and approaching */
+    if (dot3(g, g) == 0.0) {                        /* no gravity: quadratic */
+        double tau = pair_tau(r, v);
+        return tau <= T ? tau : ED_INF;
+    }
+    /* Separating from a (round-off) overlap: contact means returning to the starting depth, so
+     * a slow bounce whose apex stays within round-off of the surface is still caught. */
+    q.off = f0 < 0.0 ? f0 : 0.0;
+    f0 -= q.off;
+    double gg = dot3(g, g), vg = dot3(v, g), vv = dot3(v, v), rg = dot3(r, g);
     /* h(t) = gg/2 t^3 + 3/2 vg t^2 + (vv + rg) t + rv ; h'(t) = 3/2 gg t^2 + 3 vg t + (vv + rg) */
-    double lead = 0.5 * gg;
-    double U = 1.0 + fmax(fmax(fabs(1.5 * vg), fabs(vv + rg)), fabs(rv)) / lead; /* Cauchy bound */
+    double U = 1.0 + fmax(fmax(fabs(1.5 * vg), fabs(vv + rg)), fabs(h0)) / (0.5 * gg); /* Cauchy bound */
     double pts[4];
     int np = 0;
     pts[np++] = 0.0;
@@ -116,51 +117,26 @@ static int f_stationary(const Traj *q, double out[3])
         if (s2 > 0.0 && s2 < U && s2 > s1) pts[np++] = s2;
     }
     pts[np++] = U;
-    int n = 0;
-    double ha = h_val(q, pts[0]);
+    double prev = 0.0, fprev = f0, ha = h0;
     for (int k = 0; k + 1 < np; k++) {
         double a = pts[k], b = pts[k + 1];
-        double hb = h_val(q, b);
-        if (k > 0 && ha == 0.0) { /* root exactly at a bracket point */
-            out[n++] = a;
-        } else if ((ha < 0.0 && hb > 0.0) || (ha > 0.0 && hb < 0.0)) {
-            out[n++] = solve_bracket(h_val, hp_val, q, a, b, ha);
+        if (a > T) {       /* T lies in the monotone f-piece that starts at prev */
+            if (!(fprev > 0.0 && f_val(&q, T) <= 0.0)) return ED_INF;
         }
+        double hb = h_val(&q, b), st;
+        if (k > 0 && ha == 0.0) st = a;
+        else if ((ha < 0.0 && hb > 0.0) || (ha > 0.0 && hb < 0.0)) st = solve_bracket(h_val, hp_val, &q, a, b, ha);
+        else { ha = hb; continue; }
         ha = hb;
-    }
-    return n;
-}
-
-double base_tau(const double r[3], const double v[3], const double g[3], double T)
-{
-    Traj q;
-    for (int a = 0; a < 3; a++) { q.r[a] = r[a]; q.v[a] = v[a]; q.g[a] = g[a]; }
-    double f0 = dot3(r, r) - 1.0;
-    double h0 = dot3(r, v);
-    if (f0 <= 0.0 && h0 < 0.0) return 0.0;         /* overlapped/touching and approaching */
-    /* Separating from a (round-off) overlap: contact means returning to the starting depth, so
-     * a slow bounce whose apex stays within round-off of the surface is still caught. */
-    q.off = f0 < 0.0 ? f0 : 0.0;
-    f0 -= q.off;
-    if (dot3(g, g) == 0.0) {                        /* no gravity: quadratic */
-        double tau = pair_tau(r, v);
-        return tau <= T ? tau : ED_INF;
-    }
-    double st[3];
-    int ns = f_stationary(&q, st);
-    double a = 0.0, fa = f0;
-    for (int k = 0; k < ns; k++) {
-        double b = st[k];
-        if (a > T) return ED_INF;
-        double fb = f_val(&q, b);
-        /* the piece [a, b] is monotone; a root entering contact needs fa > 0 >= fb */
-        if (fa > 0.0 && fb <= 0.0) {
-            double t = (fb == 0.0) ? b : solve_bracket(f_val, h_val, &q, a, b, fa);
+        double fs = f_val(&q, st);
+        if (fprev > 0.0 && fs <= 0.0) {
+            double t = (fs == 0.0) ? st : solve_bracket(f_val, h_val, &q, prev, st, fprev);
             return t <= T ? t : ED_INF;
         }
-        a = b; fa = fb;
+        if (st > T) return ED_INF;
+        prev = st; fprev = fs;
     }
-    return ED_INF;                                   /* last piece increases to +inf */
+    return ED_INF;                                   /* the last piece increases to +inf */
 }
 
 /* ---------------- cell exits ---------------- */

@@ -77,7 +77,7 @@ void base_centre(const Sim *S, int b, double c[3])
 }
 
 /* pair (i,k): both evaluated at the later of their reference times; pure in the two states */
-double pair_event_time(const Sim *S, int i, int k, const double shift[3])
+static inline __attribute__((always_inline)) double pair_time_inl(const Sim *S, int i, int k, const double shift[3])
 {
     double ti = S->t0[i], tk = S->t0[k];
     double tr = ti > tk ? ti : tk, di = tr - ti, dk = tr - tk;
@@ -97,6 +97,7 @@ double pair_event_time(const Sim *S, int i, int k, const double shift[3])
     double tau = pair_tau(r, c);
     return tau == ED_INF ? ED_INF : tr + tau;
 }
+double pair_event_time(const Sim *S, int i, int k, const double shift[3]) { return pair_time_inl(S, i, k, shift); }
 
 /* particle i against the base sphere centred at (bx, 0.5, bz) (unwrapped), from i's own state;
  * T is the look-ahead window (absolute time), the result does not depend on it */
@@ -115,28 +116,33 @@ double base_event_time(const Sim *S, int i, double bx, double bz, double Tabs)
 }
 
 /* ---------------- heap ---------------- */
-static inline void heap_swap(Sim *S, int a, int b)
-{
-    int32_t pa = S->heap[a], pb = S->heap[b];
-    S->heap[a] = pb; S->heap[b] = pa; S->hpos[pb] = a; S->hpos[pa] = b;
-}
+/* binary min-heap of particles; hkey[pos] mirrors key[heap[pos]] so sifting reads one array */
 static void heap_up(Sim *S, int pos)
 {
+    int32_t it = S->heap[pos];
+    double k = S->key[it];
     while (pos > 0) {
         int par = (pos - 1) >> 1;
-        if (S->key[S->heap[par]] <= S->key[S->heap[pos]]) break;
-        heap_swap(S, par, pos); pos = par;
+        if (S->hkey[par] <= k) break;
+        S->heap[pos] = S->heap[par]; S->hkey[pos] = S->hkey[par]; S->hpos[S->heap[pos]] = pos;
+        pos = par;
     }
+    S->heap[pos] = it; S->hkey[pos] = k; S->hpos[it] = pos;
 }
 static void heap_down(Sim *S, int pos)
 {
+    int32_t it = S->heap[pos];
+    double k = S->key[it];
+    int n = S->hn;
     for (;;) {
-        int l = 2 * pos + 1, m = pos;
-        if (l < S->hn && S->key[S->heap[l]] < S->key[S->heap[m]]) m = l;
-        if (l + 1 < S->hn && S->key[S->heap[l + 1]] < S->key[S->heap[m]]) m = l + 1;
-        if (m == pos) break;
-        heap_swap(S, m, pos); pos = m;
+        int l = 2 * pos + 1;
+        if (l >= n) break;
+        int m = (l + 1 < n && S->hkey[l + 1] < S->hkey[l]) ? l + 1 : l;
+        if (!(S->hkey[m] < k)) break;
+        S->heap[pos] = S->heap[m]; S->hkey[pos] = S->hkey[m]; S->hpos[S->heap[pos]] = pos;
+        pos = m;
     }
+    S->heap[pos] = it; S->hkey[pos] = k; S->hpos[it] = pos;
 }
 static inline void heap_update(Sim *S, int i)
 {
@@ -149,7 +155,7 @@ static inline void heap_update(Sim *S, int i)
 static void heap_build(Sim *S)
 {
     S->hn = S->N;
-    for (int i = 0; i < S->N; i++) { S->heap[i] = i; S->hpos[i] = i; }
+    for (int i = 0; i < S->N; i++) { S->heap[i] = i; S->hpos[i] = i; S->hkey[i] = S->key[i]; }
     for (int p = S->hn / 2 - 1; p >= 0; p--) heap_down(S, p);
 }
 
@@ -202,56 +208,158 @@ static void compute_cross(Sim *S, int i)
     S->caxis[i] = (int8_t)ba; S->cdir[i] = (int8_t)bd;
 }
 
-static inline void consider(Sim *S, int i, int k)
+/* insert (t, p, c) into i's sorted list; returns 1 if it became the head */
+static inline int ev_insert(Sim *S, int i, double t, int32_t p, uint32_t c)
 {
-    double sh[3];
-    for (int a = 0; a < 3; a++)
-        sh[a] = S->per[a] ? (double)fdiv(S->U[3*i+a] - S->U[3*k+a] + 1, S->nc[a]) * S->L[a] : 0.0;
-    double t = pair_event_time(S, i, k, sh);
-    if (t == ED_INF) return;
-    if (t < S->tcoll[i]) { S->tcoll[i] = t; S->partner[i] = k; S->pcnt[i] = S->cnt[k]; }
-    if (t < S->tcoll[k]) {
-        S->tcoll[k] = t; S->partner[k] = i; S->pcnt[k] = S->cnt[i];
-        if (t < S->key[k]) { S->key[k] = t; if (S->heap_live) heap_up(S, S->hpos[k]); }
+    if (!(t < S->hor[i])) return 0;
+    size_t o = (size_t)ED_KEV * i;
+    double *et = S->ev_t + o;
+    int32_t *ep = S->ev_p + o;
+    uint32_t *ec = S->ev_c + o;
+    int n = S->ev_n[i];
+    for (int m = 0; m < n; m++) if (et[m] == t && ep[m] == p) return 0;   /* already known */
+    if (n == ED_KEV) {
+        if (!(t < et[n - 1])) { S->hor[i] = t; return 0; }
+        if (et[n - 1] < S->hor[i]) S->hor[i] = et[n - 1];   /* the dropped entry bounds what is known */
+        n--;
+    }
+    int q = n;
+    while (q > 0 && et[q - 1] > t) { et[q] = et[q - 1]; ep[q] = ep[q - 1]; ec[q] = ec[q - 1]; q--; }
+    et[q] = t; ep[q] = p; ec[q] = c;
+    S->ev_n[i] = (uint8_t)(n + 1);
+    if (q == 0) { S->tcoll[i] = t; return 1; }
+    return 0;
+}
+static inline void ev_clear(Sim *S, int i)
+{
+    S->ev_n[i] = 0; S->hor[i] = ED_INF; S->tcoll[i] = ED_INF;
+}
+/* drop stale head entries; returns 1 if a usable head remains */
+static inline int ev_pop_stale(Sim *S, int i)
+{
+    size_t o = (size_t)ED_KEV * i;
+    double *et = S->ev_t + o;
+    int32_t *ep = S->ev_p + o;
+    uint32_t *ec = S->ev_c + o;
+    int n = S->ev_n[i], h = 0;
+    while (h < n && ep[h] >= 0 && S->cnt[ep[h]] != ec[h]) h++;
+    if (h) {
+        for (int m = 0; m + h < n; m++) { et[m] = et[m + h]; ep[m] = ep[m + h]; ec[m] = ec[m + h]; }
+        n -= h;
+        S->ev_n[i] = (uint8_t)n;
+    }
+    if (n > 0 && et[0] <= S->hor[i]) { S->tcoll[i] = et[0]; return 1; }
+    return 0;
+}
+
+static inline void steal(Sim *S, int i, int k, double t)
+{
+    ev_insert(S, i, t, k, S->cnt[k]);
+    if (ev_insert(S, k, t, i, S->cnt[i]) && t < S->key[k]) {
+        S->key[k] = t;
+        if (S->heap_live) heap_up(S, S->hpos[k]);
     }
 }
 
-static void scan_cell(Sim *S, int i, int c)
+/* Pair times of i with the candidates k: first all times (no data-dependent branches, so the
+ * loop runs at the arithmetic's pace), then the few that collide are recorded.  The values are
+ * those of pair_event_time() bit for bit. */
+#define CAND_MAX 256
+static void scan_cands(Sim *S, int i, const int32_t *cand, int n)
 {
-    for (int k = S->head[c]; k >= 0; k = S->next[k]) if (k != i) consider(S, i, k);
+    double tt[CAND_MAX];
+    const double *xi = S->x + 3*i, *vi = S->v + 3*i, *g = S->g;
+    const double ti = S->t0[i];
+    const int32_t *Ui = S->U + 3*i;
+    for (int m = 0; m < n; m++) {
+        int k = cand[m];
+        const double *xk = S->x + 3*k, *vk = S->v + 3*k;
+        const int32_t *Uk = S->U + 3*k;
+        double tk = S->t0[k];
+        double tr = ti > tk ? ti : tk, di = tr - ti, dk = tr - tk;
+        double r[3], c[3];
+        for (int a = 0; a < 3; a++) {
+            /* image of k next to i: s = floor((d + 1) / nc), |s| small */
+            int x = Ui[a] - Uk[a] + 1, s = 0;
+            if ((unsigned)x > 2u && S->per[a]) {
+                int nc = S->nc[a];
+                while (x < 0) { x += nc; s--; }
+                while (x >= nc) { x -= nc; s++; }
+            }
+            double sh = s * S->L[a];
+            r[a] = (xi[a] + (vi[a] + 0.5 * g[a] * di) * di) - (xk[a] + (vk[a] + 0.5 * g[a] * dk) * dk) - sh;
+            c[a] = (vi[a] + g[a] * di) - (vk[a] + g[a] * dk);
+        }
+        double tau = pair_tau(r, c);
+        tt[m] = tau == ED_INF ? ED_INF : tr + tau;
+    }
+    for (int m = 0; m < n; m++)
+        if (tt[m] != ED_INF) steal(S, i, cand[m], tt[m]);
+}
+
+/* scan the particles of the given cells against i */
+static void scan_cells(Sim *S, int i, const int32_t *cells, int ncell)
+{
+    int32_t cand[CAND_MAX];
+    int n = 0;
+    for (int q = 0; q < ncell; q++) {
+        if (cells[q] < 0) break;
+        for (int k = S->head[cells[q]]; k >= 0; k = S->next[k]) {
+            if (k == i) continue;
+            cand[n++] = k;
+            if (n == CAND_MAX) { scan_cands(S, i, cand, n); n = 0; }
+        }
+    }
+    if (n) scan_cands(S, i, cand, n);
 }
 
 static void base_scan(Sim *S, int i)
 {
-    double W = S->tcoll[i] < S->tcross[i] ? S->tcoll[i] : S->tcross[i];
+    /* window: nothing later than the crossing (base candidates are redone there), the horizon,
+     * or the second-earliest known collision is needed; what the window leaves out becomes the
+     * horizon (a stale head then falls back on the second entry, or a rescan) */
+    double W = S->tcross[i] < S->hor[i] ? S->tcross[i] : S->hor[i];
+    int ne = S->ev_n[i];
+    if (ne > 0) { double e2 = S->ev_t[(size_t)ED_KEV * i + (ne >= 2 ? 1 : 0)]; if (e2 < W) W = e2; }
     int ux = S->U[3*i], uz = S->U[3*i+2], lx = S->P.lx, lz = S->P.lz;
     for (int dx = -1; dx <= 1; dx++)
         for (int dz = -1; dz <= 1; dz++) {
             int gx = ux + dx, gz = uz + dz;
             double t = base_event_time(S, i, gx + 0.5, gz + 0.5, W);
-            if (t < S->tcoll[i]) {
-                S->tcoll[i] = t; S->partner[i] = -1 - (imod(gx, lx) * lz + imod(gz, lz));
-                W = t < S->tcross[i] ? t : S->tcross[i];
-            }
+            if (t < W) ev_insert(S, i, t, -1 - (imod(gx, lx) * lz + imod(gz, lz)), 0);
         }
+    if (W < S->tcross[i] && W < S->hor[i]) {
+        S->hor[i] = W;
+        const double *et = S->ev_t + (size_t)ED_KEV * i;   /* keep only entries inside the horizon */
+        int n = S->ev_n[i];
+        while (n > 0 && et[n - 1] > W) n--;
+        S->ev_n[i] = (uint8_t)n;
+    }
 }
 
 static void scan_full(Sim *S, int i)
 {
-    S->tcoll[i] = ED_INF; S->partner[i] = NONE;
-    const int32_t *U = S->U + 3*i;
-    int cx = imod(U[0], S->nc[0]), cz = imod(U[2], S->nc[2]);
-    int cy = S->per[1] ? imod(U[1], S->nc[1]) : U[1];
-    for (int dx = -1; dx <= 1; dx++) {
-        int x = S->per[0] ? imod(cx + dx, S->nc[0]) : cx + dx;
-        for (int dy = -1; dy <= 1; dy++) {
-            int y = cy + dy;
-            if (S->per[1]) y = imod(y, S->nc[1]); else if (y < 0 || y >= S->nc[1]) continue;
-            int base = (x * S->nc[1] + y) * S->nc[2];
-            for (int dz = -1; dz <= 1; dz++) scan_cell(S, i, base + imod(cz + dz, S->nc[2]));
-        }
-    }
-    if (S->geo == GEO_CHUTE && U[1] <= 1) base_scan(S, i);
+    ev_clear(S, i);
+    scan_cells(S, i, S->nbr + (size_t)27 * S->cell[i], 27);
+    if (S->geo == GEO_CHUTE && S->U[3*i+1] <= 1) base_scan(S, i);
+}
+
+static void build_nbr(Sim *S)
+{
+    for (int cx = 0; cx < S->nc[0]; cx++)
+        for (int cy = 0; cy < S->nc[1]; cy++)
+            for (int cz = 0; cz < S->nc[2]; cz++) {
+                int c = (cx * S->nc[1] + cy) * S->nc[2] + cz, q = 0;
+                int32_t *nb = S->nbr + (size_t)27 * c;
+                for (int dx = -1; dx <= 1; dx++)
+                    for (int dy = -1; dy <= 1; dy++) {
+                        int y = cy + dy;
+                        if (S->per[1]) y = imod(y, S->nc[1]); else if (y < 0 || y >= S->nc[1]) continue;
+                        for (int dz = -1; dz <= 1; dz++)
+                            nb[q++] = (imod(cx + dx, S->nc[0]) * S->nc[1] + y) * S->nc[2] + imod(cz + dz, S->nc[2]);
+                    }
+                for (; q < 27; q++) nb[q] = -1;
+            }
 }
 
 /* after i moved by one cell along axis a in direction d: scan the newly adjacent layer */
@@ -261,7 +369,7 @@ static void scan_layer(Sim *S, int i, int a, int d)
     const int32_t *U = S->U + 3*i;
     c[0] = imod(U[0], S->nc[0]); c[2] = imod(U[2], S->nc[2]);
     c[1] = S->per[1] ? imod(U[1], S->nc[1]) : U[1];
-    int b1 = (a + 1) % 3, b2 = (a + 2) % 3;
+    int b1 = (a + 1) % 3, b2 = (a + 2) % 3, cl[9], nq = 0;
     for (int p = -1; p <= 1; p++)
         for (int q = -1; q <= 1; q++) {
             o[a] = c[a] + d; o[b1] = c[b1] + p; o[b2] = c[b2] + q;
@@ -270,8 +378,9 @@ static void scan_layer(Sim *S, int i, int a, int d)
                 if (S->per[m]) o[m] = imod(o[m], S->nc[m]);
                 else if (o[m] < 0 || o[m] >= S->nc[m]) ok = 0;
             }
-            if (ok) scan_cell(S, i, (o[0] * S->nc[1] + o[1]) * S->nc[2] + o[2]);
+            if (ok) cl[nq++] = (o[0] * S->nc[1] + o[1]) * S->nc[2] + o[2];
         }
+    scan_cells(S, i, cl, nq);
 }
 
 /* ---------------- TC model ---------------- */
@@ -381,7 +490,7 @@ void collide_base(Sim *S, int i, int b, double t)
 }
 
 /* ---------------- stepping ---------------- */
-double sim_next_time(const Sim *S) { return S->hn > 0 ? S->key[S->heap[0]] : ED_INF; }
+double sim_next_time(const Sim *S) { return S->hn > 0 ? S->hkey[0] : ED_INF; }
 
 static void after_collision(Sim *S, int i, int j)
 {
@@ -414,11 +523,11 @@ int sim_step(Sim *S, double tlimit)
         if (S->after_event) S->after_event(S, 0, i, -1, S->after_event_ctx);
         return 1;
     }
-    int p = S->partner[i];
+    int p = S->ev_p[(size_t)ED_KEV * i];
     if (p >= 0) {
-        if (S->cnt[p] != S->pcnt[i]) {           /* partner changed since prediction */
+        if (S->cnt[p] != S->ev_c[(size_t)ED_KEV * i]) {   /* partner changed since prediction */
             S->n_invalid++;
-            scan_full(S, i);
+            if (!ev_pop_stale(S, i)) { S->n_rescan++; scan_full(S, i); }
             heap_update(S, i);
             return 1;
         }
@@ -452,7 +561,7 @@ void sim_rebuild(Sim *S)
     for (int i = S->N - 1; i >= 0; i--) cell_insert(S, i);
     S->heap_live = 0;
     for (int i = 0; i < S->N; i++) {
-        S->tcoll[i] = ED_INF; S->partner[i] = NONE;
+        ev_clear(S, i);
         compute_cross(S, i);
         S->key[i] = S->tcross[i];
     }
@@ -522,9 +631,10 @@ int sim_init(Sim *S, const Params *P, char *err, size_t errlen)
     S->ncell = S->nc[0] * S->nc[1] * S->nc[2];
     int N = S->N;
     ALLOC(S->x, 3*N); ALLOC(S->v, 3*N); ALLOC(S->t0, N); ALLOC(S->U, 3*N);
-    ALLOC(S->cell, N); ALLOC(S->head, S->ncell); ALLOC(S->next, N); ALLOC(S->prev, N); ALLOC(S->yoff, N);
-    ALLOC(S->tcoll, N); ALLOC(S->tcross, N); ALLOC(S->partner, N); ALLOC(S->pcnt, N); ALLOC(S->cnt, N);
-    ALLOC(S->caxis, N); ALLOC(S->cdir, N); ALLOC(S->heap, N); ALLOC(S->hpos, N); ALLOC(S->key, N);
+    ALLOC(S->cell, N); ALLOC(S->head, S->ncell); ALLOC(S->nbr, (size_t)27 * S->ncell); ALLOC(S->next, N); ALLOC(S->prev, N); ALLOC(S->yoff, N);
+    ALLOC(S->tcoll, N); ALLOC(S->tcross, N); ALLOC(S->hor, N); ALLOC(S->ev_t, (size_t)ED_KEV * N);
+    ALLOC(S->ev_p, (size_t)ED_KEV * N); ALLOC(S->ev_c, (size_t)ED_KEV * N); ALLOC(S->ev_n, N); ALLOC(S->cnt, N);
+    ALLOC(S->caxis, N); ALLOC(S->cdir, N); ALLOC(S->heap, N); ALLOC(S->hpos, N); ALLOC(S->key, N); ALLOC(S->hkey, N);
     ALLOC(S->tlast, N); ALLOC(S->ring_p, (size_t)ED_RING * N); ALLOC(S->ring_t, (size_t)ED_RING * N);
     ALLOC(S->ring_h, N);
     for (int i = 0; i < N; i++) S->tlast[i] = -ED_INF;
@@ -577,6 +687,7 @@ int sim_init(Sim *S, const Params *P, char *err, size_t errlen)
         for (int i = 0; i < N; i++) for (int a = 0; a < 3; a++) S->v[3*i+a] *= sc;
     }
     S->t = 0.0;
+    build_nbr(S);
     for (int i = 0; i < N; i++) { S->t0[i] = 0.0; cell_coord_init(S, i); }
     meas_init(&S->M, S);
     if (!S->M.acc) goto oom;
@@ -589,9 +700,9 @@ oom:
 
 void sim_free(Sim *S)
 {
-    free(S->x); free(S->v); free(S->t0); free(S->U); free(S->cell); free(S->head); free(S->next);
-    free(S->prev); free(S->yoff); free(S->tcoll); free(S->tcross); free(S->partner); free(S->pcnt);
-    free(S->cnt); free(S->caxis); free(S->cdir); free(S->heap); free(S->hpos); free(S->key);
+    free(S->x); free(S->v); free(S->t0); free(S->U); free(S->cell); free(S->head); free(S->nbr); free(S->next);
+    free(S->prev); free(S->yoff); free(S->tcoll); free(S->tcross); free(S->hor); free(S->ev_t); free(S->ev_p); free(S->ev_c); free(S->ev_n);
+    free(S->cnt); free(S->caxis); free(S->cdir); free(S->heap); free(S->hpos); free(S->key); free(S->hkey);
     free(S->tlast); free(S->ring_p); free(S->ring_t); free(S->ring_h);
     meas_free(&S->M);
     memset(S, 0, sizeof *S);
