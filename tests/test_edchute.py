@@ -101,6 +101,7 @@ def test_schema(short_run):
         N = int(f.attrs["n_flow"])
         assert N == 9 * 9 * 4 and f.attrs["holdup"] == pytest.approx(N / 100)
         assert f.attrs["n_collisions"] > 0 and 0 <= f.attrs["n_tc_elastic"] <= f.attrs["n_collisions"]
+        assert 0 <= f.attrs["max_overlap"] < 1e-9                  # round-off only, at every collision
         for res, dy in (("fine", 0.1), ("coarse", 1.0)):
             g = f["profiles/" + res]
             assert g.attrs["dy"] == pytest.approx(dy) and g.attrs["n_blocks"] == 2
