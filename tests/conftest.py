@@ -1,0 +1,65 @@
+"""Shared pytest fixtures: running YADE scripts, and one short real soft chute run.
+
+`soft_run_file` (session scope) is the run file of a small, fast chute (64 flowing spheres,
+k = 2e5); the analysis tests use it too.  Tests that need YADE are skipped only if the `yade`
+executable is missing.
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+from typing import Sequence
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+YADE_SCRIPTS = REPO / "yade_scripts"
+CHUTE = YADE_SCRIPTS / "chute.py"
+if str(YADE_SCRIPTS) not in sys.path:
+    sys.path.insert(0, str(YADE_SCRIPTS))  # the pure modules are importable without YADE
+
+# the short chute: small and fast (about 2 s), with pair and base contacts in the window
+SHORT_RUN_ARGS = ("--lx", "5", "--lz", "5", "--layers", "4", "--k", "2e5", "--t-start", "0.5",
+                  "--t-avg-start", "1.5", "--t-end", "4", "--dt-snapshot", "0.1",
+                  "--checkpoint-every", "1")
+
+# lines YADE itself writes on stderr before running a script
+YADE_BANNER = ("TCP python prompt", "Running script", "XMLRPC info provider", "Welcome to Yade",
+               "Using python version")
+
+
+def yade_missing() -> bool:
+    return shutil.which("yade") is None
+
+
+needs_yade = pytest.mark.skipif(yade_missing(), reason="YADE (`yade`) is not installed")
+
+
+def run_yade(script: Path, args: Sequence[str], timeout: float = 300,
+             threads: int = 1) -> subprocess.CompletedProcess:
+    """`yade -j<threads> -n -x script args...` in a clean environment; text output."""
+    env = dict(os.environ)
+    env.pop("YADE_BATCH", None)
+    env.pop("DISPLAY", None)
+    return subprocess.run(["yade", f"-j{threads}", "-n", "-x", str(script), *args],
+                          capture_output=True, text=True, timeout=timeout, env=env)
+
+
+def script_stderr_lines(stderr: str) -> list[str]:
+    """stderr without YADE's own start-up lines."""
+    return [l for l in stderr.splitlines() if l.strip() and not l.startswith(YADE_BANNER)]
+
+
+@pytest.fixture(scope="session")
+def soft_run_file(tmp_path_factory) -> Path:
+    """Path of a finished short soft chute run file (docs/data-format.md section 2)."""
+    if yade_missing():
+        pytest.skip("YADE (`yade`) is not installed")
+    out = tmp_path_factory.mktemp("soft_run") / "soft_run.h5"
+    r = run_yade(CHUTE, [*SHORT_RUN_ARGS, "--out", str(out)])
+    if r.returncode != 0:
+        raise RuntimeError(f"short soft chute failed (rc {r.returncode}):\n{r.stderr}")
+    return out

@@ -1,0 +1,37 @@
+"""Binary collisions run in YADE with the chute's materials and engines (yade_scripts/
+binary_collision.py) against the analytic solution of Eq. 5 with YADE's tensile clipping."""
+import json
+
+import pytest
+
+from conftest import YADE_SCRIPTS, needs_yade, run_yade
+
+pytestmark = needs_yade
+TOL = 5e-3  # the issue's 0.5 %
+
+
+def collide(kind, k, divisor=70):
+    r = run_yade(YADE_SCRIPTS / "binary_collision.py",
+                 ["--kind", kind, "--k", str(k), "--dt-divisor", str(divisor)], timeout=120)
+    assert r.returncode == 0, r.stderr
+    line = next(l for l in r.stdout.splitlines() if l.startswith("BUMPYCHUTE_JSON "))
+    return json.loads(line.split(" ", 1)[1])
+
+
+@pytest.mark.parametrize("kind", ["pair", "base"])
+@pytest.mark.parametrize("k", [2e5, 2e6])
+def test_collision_matches_clipped_eq5(kind, k):
+    c = collide(kind, k)
+    meff = 0.5 if kind == "pair" else 1.0
+    assert c["meff"] == meff
+    # every interaction got exactly Eq. 5's constants
+    assert c["phys_kn"] == [pytest.approx(k, rel=1e-12)]
+    assert c["phys_cn"] == [pytest.approx(c["gamma"] * meff, rel=1e-12)]
+    assert c["e_measured"] == pytest.approx(c["e_analytic"], rel=TOL)
+    assert c["t_overlap_measured"] == pytest.approx(c["t_overlap_analytic"], rel=TOL)
+    # the force-carrying time is counted in whole steps
+    assert abs(c["t_force_measured"] - c["t_force_analytic"]) <= 1.5 * c["dt"]
+    # smooth spheres: the tangential velocity is untouched
+    assert c["tangential_change"] < 1e-9
+    # clipping is visible: the measurement resolves clipped from unclipped e
+    assert abs(c["e_measured"] - c["e_analytic"]) < abs(c["e_measured"] - c["e_unclipped"])

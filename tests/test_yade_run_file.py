@@ -1,0 +1,165 @@
+"""The short soft chute's run file against docs/data-format.md section 2, and every exported
+contact against Eq. 5."""
+import re
+
+import h5py
+import numpy as np
+import pytest
+
+import contact_law
+
+ROOT_ATTRS = ("schema_version", "model", "engine", "theta_deg", "theta_start_deg", "t_start", "e",
+              "k", "gamma", "dt", "t_col", "dt_divisor", "lx", "lz", "layers", "n_flow",
+              "n_base", "seed", "t_avg_start", "t_end", "dt_series", "dt_snapshot",
+              "git_commit", "complete", "verlet_dist")
+
+
+@pytest.fixture(scope="module")
+def run(soft_run_file):
+    with h5py.File(soft_run_file, "r") as f:
+        data = {"attrs": dict(f.attrs)}
+        f.visititems(lambda name, o: data.__setitem__(name, o[()])
+                     if isinstance(o, h5py.Dataset) else None)
+    return data
+
+
+def test_root_attributes(run):
+    a = run["attrs"]
+    for name in ROOT_ATTRS:
+        assert name in a, name
+    assert a["schema_version"] == 1 and a["model"] == "soft" and bool(a["complete"])
+    assert a["engine"].startswith("YADE 20")
+    assert a["git_commit"] == "unknown" or re.fullmatch(r"[0-9a-f]{40}", a["git_commit"])
+    assert a["gamma"] == pytest.approx(contact_law.gamma_from_e(a["k"], a["e"]), rel=1e-12)
+    assert a["t_col"] == pytest.approx(contact_law.t_col(a["k"], a["gamma"]), rel=1e-12)
+    assert a["dt"] == pytest.approx(a["t_col"] / a["dt_divisor"], rel=1e-12)
+    assert a["n_base"] == a["lx"] * a["lz"]
+
+
+def test_dataset_shapes(run):
+    a = run["attrs"]
+    n, nb = a["n_flow"], a["n_base"]
+    F = run["snapshots/t"].shape[0]
+    S = run["timeseries/t"].shape[0]
+    C = run["contacts/i"].shape[0]
+    for name in ("pos", "pos_unwrapped", "vel"):
+        assert run["snapshots/" + name].shape == (F, n, 3)
+    assert run["base/pos"].shape == (nb, 3)
+    assert run["timeseries/ke_per_particle"].shape == run["timeseries/n_contacts"].shape == (S,)
+    off = run["contacts/frame_offset"]
+    assert off.dtype == np.int64 and off.shape == (F + 1,)
+    assert off[0] == 0 and off[-1] == C and np.all(np.diff(off) >= 0)
+    assert run["contacts/i"].dtype == np.int32 and run["contacts/j"].dtype == np.int32
+    assert run["contacts/base"].dtype == np.bool_
+    for name, shape in (("branch", (C, 3)), ("force", (C, 3)), ("overlap", (C,)), ("vn", (C,)),
+                        ("meff", (C,))):
+        assert run["contacts/" + name].shape == shape
+
+
+def test_sample_times(run):
+    a = run["attrs"]
+    dt = a["dt"]
+    ts = run["timeseries/t"]
+    nominal = a["dt_series"] * np.arange(len(ts))
+    assert np.all(np.abs(ts - nominal) <= dt) and ts[-1] <= a["t_end"] + dt
+    assert a["t_end"] - ts[-1] < a["dt_series"]
+    st = run["snapshots/t"]
+    n_expected = int(np.floor((a["t_end"] - a["t_avg_start"]) / a["dt_snapshot"] + 1e-9)) + 1
+    assert len(st) == n_expected
+    assert np.all(np.abs(st - (a["t_avg_start"] + a["dt_snapshot"] * np.arange(len(st)))) <= dt)
+
+
+def test_base_positions_follow_the_contract(run):
+    a = run["attrs"]
+    b = run["base/pos"]
+    for i in range(a["lx"]):
+        for k in range(a["lz"]):
+            assert np.allclose(b[i * a["lz"] + k], [i + 0.5, 0.5, k + 0.5])
+
+
+def test_wrapped_and_unwrapped_positions(run):
+    a = run["attrs"]
+    p, pu = run["snapshots/pos"], run["snapshots/pos_unwrapped"]
+    assert np.all((p[..., 0] >= 0) & (p[..., 0] < a["lx"]) & (p[..., 2] >= 0) & (p[..., 2] < a["lz"]))
+    assert np.array_equal(p[..., 1], pu[..., 1])
+    shift = (pu - p)[..., [0, 2]] / np.array([a["lx"], a["lz"]])
+    assert np.allclose(shift, np.round(shift), atol=1e-9)
+    # the flow has moved downhill since the spin-up: unwrapping is exercised
+    assert np.abs(np.round(shift)).max() >= 1
+
+
+def test_initial_kinetic_energy_is_the_seeded_gaussian(run):
+    import scene
+    a = run["attrs"]
+    v0 = scene.initial_velocities(a["n_flow"], a["seed"])
+    assert run["timeseries/ke_per_particle"][0] == pytest.approx(0.5 * np.sum(v0 ** 2) / a["n_flow"],
+                                                                 rel=1e-12)
+
+
+def test_every_contact_satisfies_eq5(run):
+    a = run["attrs"]
+    br, F = run["contacts/branch"], run["contacts/force"]
+    ov, vn, meff = run["contacts/overlap"], run["contacts/vn"], run["contacts/meff"]
+    base = run["contacts/base"]
+    assert len(ov) > 20 and base.any() and (~base).any(), "short run should have both contact kinds"
+    dist = np.linalg.norm(br, axis=1)
+    n = br / dist[:, None]
+    assert np.all(ov > 0)
+    assert np.allclose(ov, 1 - dist, rtol=0, atol=1e-12)
+    expected = contact_law.eq5_force_magnitude(ov, vn, meff, a["k"], a["gamma"])[:, None] * n
+    scale = a["k"] * ov.max()
+    assert np.abs(F - expected).max() <= 1e-9 * scale
+    assert np.all(meff[base] == 1.0) and np.all(meff[~base] == 0.5)
+
+
+def test_contacts_agree_with_the_frames(run):
+    """Branch vectors, indices and vn are those of the exported positions and velocities."""
+    a = run["attrs"]
+    cell = np.array([a["lx"], 0.0, a["lz"]])
+    off = run["contacts/frame_offset"]
+    bpos = run["base/pos"]
+    for f in range(len(off) - 1):
+        s = slice(off[f], off[f + 1])
+        i, j, base = run["contacts/i"][s], run["contacts/j"][s], run["contacts/base"][s]
+        assert np.all((i >= 0) & (i < a["n_flow"]))
+        assert np.all(np.where(base, j < a["n_base"], j < a["n_flow"]) & (j >= 0))
+        pos, vel = run["snapshots/pos"][f], run["snapshots/vel"][f]
+        xj, vj = np.empty((len(j), 3)), np.zeros((len(j), 3))
+        xj[base], xj[~base], vj[~base] = bpos[j[base]], pos[j[~base]], vel[j[~base]]
+        d = run["contacts/branch"][s] - (pos[i] - xj)
+        images = d[:, [0, 2]] / cell[[0, 2]]
+        assert np.allclose(images, np.round(images), atol=1e-9) and np.allclose(d[:, 1], 0, atol=1e-9)
+        n = run["contacts/branch"][s] / np.linalg.norm(run["contacts/branch"][s], axis=1)[:, None]
+        assert np.allclose(run["contacts/vn"][s], np.einsum("ij,ij->i", vel[i] - vj, n), atol=1e-12)
+
+
+def test_contact_counts_in_timeseries_are_plausible(run):
+    nc = run["timeseries/n_contacts"]
+    assert nc.dtype.kind == "i" and np.all(nc >= 0)
+    assert run["timeseries/n_contacts"][0] == 0  # the initial lattice has 0.1 d gaps
+
+
+# ---- run_file.py on its own (no YADE) ----
+
+def _contacts(n):
+    return {"i": np.arange(n), "j": np.arange(n), "base": np.zeros(n, bool),
+            "branch": np.ones((n, 3)), "force": np.ones((n, 3)), "overlap": np.full(n, 1e-3),
+            "vn": np.zeros(n), "meff": np.full(n, 0.5)}
+
+
+def test_append_and_truncate_roundtrip(tmp_path):
+    import run_file
+    p = str(tmp_path / "r.h5")
+    run_file.create(p, {"k": 1.0}, np.zeros((4, 3)), n_flow=3)
+    for f, nc in enumerate([2, 0, 5]):
+        run_file.append_series(p, 0.5 * f, 1.0, nc)
+        run_file.append_frame(p, 0.1 * f, np.zeros((3, 3)), np.zeros((3, 3)), np.zeros((3, 3)),
+                              _contacts(nc))
+    assert run_file.counts(p) == {"n_series": 3, "n_frames": 3, "n_contacts": 7}
+    run_file.truncate(p, n_series=2, n_frames=2, n_contacts=2)
+    with h5py.File(p, "r") as f:
+        assert list(f["contacts/frame_offset"][()]) == [0, 2, 2]
+        assert f["snapshots/pos"].shape == (2, 3, 3) and f["contacts/force"].shape == (2, 3)
+        assert not f.attrs["complete"] and f.attrs["model"] == "soft"
+    with pytest.raises(ValueError):
+        run_file.truncate(p, n_series=5, n_frames=2, n_contacts=2)

@@ -1,0 +1,109 @@
+"""One binary collision in YADE with the chute's materials and engines (no gravity), for tests
+and for measuring what tensile clipping does to e.  Prints one JSON line on stdout.
+
+    yade -n -x yade_scripts/binary_collision.py --kind pair|base [--k 2e5 --e 0.9 --dt-divisor 70]
+
+Measures: e = |normal relative speed after| / |before| (exact: no force outside contact), the
+overlap duration (distance crossing d = 1 interpolated between steps: free flight is linear),
+the force-carrying duration (steps with non-zero normal force, resolution dt), and the
+interaction's phys.kn and phys.cn.  Units m = d = g = 1.
+"""
+import argparse
+import json
+import math
+import os
+import sys
+
+HERE = os.path.dirname(os.path.abspath(sys.argv[0]))
+if HERE not in sys.path:
+    sys.path.insert(0, HERE)
+
+import numpy as np  # noqa: E402
+
+import contact_law  # noqa: E402
+
+
+def main(argv) -> int:
+    p = argparse.ArgumentParser(prog="binary_collision.py", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--kind", choices=("pair", "base"), required=True)
+    p.add_argument("--k", type=float, default=2e5, help="stiffness, mg/d")
+    p.add_argument("--e", type=float, default=0.9, help="pair restitution (sets gamma, Eq. 10)")
+    p.add_argument("--dt-divisor", type=float, default=70.0, help="dt = t_col/divisor (Eq. 8)")
+    p.add_argument("--v0", type=float, default=1.0, help="approach speed, sqrt(gd)")
+    a = p.parse_args(argv)
+
+    import yade_scene
+    from yade.wrapper import Omega, PyRunner
+    O = Omega()
+    gamma = contact_law.gamma_from_e(a.k, a.e)
+    dt = contact_law.t_col(a.k, gamma) / a.dt_divisor
+    flow_mat, base_mat = yade_scene.materials(O, a.k, gamma)
+    n = np.array([1.0, 2.0, 0.5]) / np.linalg.norm([1.0, 2.0, 0.5])  # oblique: not axis-bound
+    gap = 0.02
+    tang = np.cross(n, [0.0, 0.0, 1.0]); tang /= np.linalg.norm(tang)
+    if a.kind == "pair":
+        x = [-0.5 * (1 + gap) * n, 0.5 * (1 + gap) * n]
+        # equal and opposite normal velocities plus a common tangential drift (must not matter)
+        v = [0.5 * a.v0 * n + 0.3 * tang, -0.5 * a.v0 * n + 0.3 * tang]
+        ida = yade_scene.add_spheres(O, x[:1], flow_mat, fixed=False, velocities=v[:1])[0]
+        idb = yade_scene.add_spheres(O, x[1:], flow_mat, fixed=False, velocities=v[1:])[0]
+    else:
+        ida = yade_scene.add_spheres(O, [np.zeros(3)], base_mat, fixed=True)[0]
+        idb = yade_scene.add_spheres(O, [(1 + gap) * n], flow_mat, fixed=False,
+                                     velocities=[-a.v0 * n])[0]
+    O.dt = dt
+    rec = {"t": [], "dist": [], "force": [], "kn": [], "cn": []}
+
+    def record():
+        xa, xb = np.array(O.bodies[ida].state.pos), np.array(O.bodies[idb].state.pos)
+        rec["t"].append(O.time + O.dt)  # positions after the integrator belong to t + dt
+        rec["dist"].append(float(np.linalg.norm(xb - xa)))
+        I = O.interactions[ida, idb] if O.interactions.has(ida, idb) else None
+        if I is not None and I.isReal:
+            rec["force"].append(float(np.linalg.norm(I.phys.normalForce)))
+            rec["kn"].append(I.phys.kn)
+            rec["cn"].append(I.phys.cn)
+        else:
+            rec["force"].append(0.0)
+
+    import __main__
+    __main__._bumpychute_record = record
+    eng, sched, newton = yade_scene.engines(0.1, np.zeros(3), "pass", "pass", 1e9)
+    sched.dead = True
+    O.engines = eng + [PyRunner(command="_bumpychute_record()", iterPeriod=1)]
+
+    def rel_normal_speed():
+        va, vb = np.array(O.bodies[ida].state.vel), np.array(O.bodies[idb].state.vel)
+        return float(np.dot(vb - va, n))
+
+    u_before = rel_normal_speed()
+    n_steps = int(math.ceil((gap / a.v0 + 3 * contact_law.t_col(a.k, gamma)) / dt))
+    O.run(n_steps, True)
+    u_after = rel_normal_speed()
+    t, d, f = np.array(rec["t"]), np.array(rec["dist"]), np.array(rec["force"])
+    inside = np.flatnonzero(d < 1.0)
+    i0, i1 = inside[0], inside[-1]
+    # distance crosses 1 linearly in free flight: interpolate the entry and exit times
+    t_in = t[i0 - 1] + (d[i0 - 1] - 1.0) / (d[i0 - 1] - d[i0]) * (t[i0] - t[i0 - 1])
+    t_out = t[i1] + (1.0 - d[i1]) / (d[i1 + 1] - d[i1]) * (t[i1 + 1] - t[i1])
+    meff = contact_law.MEFF_PAIR if a.kind == "pair" else contact_law.MEFF_BASE
+    ana = contact_law.binary_collision(a.k, gamma, meff)
+    out = {
+        "kind": a.kind, "k": a.k, "gamma": gamma, "dt": dt, "dt_divisor": a.dt_divisor,
+        "meff": meff, "e_measured": -u_after / u_before,
+        "t_overlap_measured": t_out - t_in,
+        "t_force_measured": float(np.count_nonzero(f > 0) * dt),
+        "phys_kn": sorted(set(rec["kn"])), "phys_cn": sorted(set(rec["cn"])),
+        "e_analytic": ana.e, "t_overlap_analytic": ana.t_overlap, "t_force_analytic": ana.t_force,
+        "e_unclipped": ana.e_unclipped, "t_unclipped": ana.t_unclipped,
+        # a base contact's normal turns if the sphere slides, so only pairs get a drift
+        "tangential_change": float(np.linalg.norm(
+            np.array(O.bodies[idb].state.vel) - np.dot(np.array(O.bodies[idb].state.vel), n) * n
+            - (0.3 * tang if a.kind == "pair" else 0.0))),
+    }
+    sys.stdout.write("BUMPYCHUTE_JSON " + json.dumps(out) + "\n")
+    return 0
+
+
+sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,123 @@
+"""HDF5 soft run file (docs/data-format.md section 2): create, append, truncate, finish.
+
+Every call opens and closes the file (without HDF5's file lock), so a run killed between calls leaves a file that HDF5
+can read (with `complete` false); the file is extended incrementally with gzip+shuffle chunks.
+Pure h5py/numpy, importable without YADE.
+"""
+from __future__ import annotations
+
+from typing import Mapping
+
+import h5py
+import numpy as np
+
+SCHEMA_VERSION = 1
+_COMP = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
+CONTACT_FIELDS = {  # name: (trailing shape, dtype)
+    "i": ((), np.int32), "j": ((), np.int32), "base": ((), np.bool_),
+    "branch": ((3,), np.float64), "force": ((3,), np.float64),
+    "overlap": ((), np.float64), "vn": ((), np.float64), "meff": ((), np.float64),
+}
+
+
+def _open(path: str, mode: str) -> h5py.File:
+    """No HDF5 file lock: a reader (analysis, a test) looking at a running file must not make
+    the writer's next append fail."""
+    return h5py.File(path, mode, locking=False)
+
+
+def _attr(v: object) -> object:
+    if isinstance(v, bool):
+        return np.bool_(v)
+    return v
+
+
+def create(path: str, attrs: Mapping[str, object], base_pos: np.ndarray, n_flow: int) -> None:
+    """New file with all groups and empty extendible datasets; `complete` false."""
+    with _open(path, "w") as f:
+        for k, v in attrs.items():
+            f.attrs[k] = _attr(v)
+        f.attrs["schema_version"] = np.int64(SCHEMA_VERSION)
+        f.attrs["model"] = "soft"
+        f.attrs["complete"] = np.bool_(False)
+        f.create_dataset("base/pos", data=np.asarray(base_pos, dtype=np.float64))
+        ts = f.create_group("timeseries")
+        for name, dt in (("t", np.float64), ("ke_per_particle", np.float64), ("n_contacts", np.int64)):
+            ts.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dt, chunks=(1024,), **_COMP)
+        sn = f.create_group("snapshots")
+        sn.create_dataset("t", shape=(0,), maxshape=(None,), dtype=np.float64, chunks=(1024,), **_COMP)
+        for name in ("pos", "pos_unwrapped", "vel"):
+            sn.create_dataset(name, shape=(0, n_flow, 3), maxshape=(None, n_flow, 3),
+                              dtype=np.float64, chunks=(1, n_flow, 3), **_COMP)
+        c = f.create_group("contacts")
+        c.create_dataset("frame_offset", data=np.zeros(1, dtype=np.int64), maxshape=(None,),
+                         chunks=(1024,), **_COMP)
+        for name, (tail, dt) in CONTACT_FIELDS.items():
+            c.create_dataset(name, shape=(0,) + tail, maxshape=(None,) + tail, dtype=dt,
+                             chunks=(8192,) + tail, **_COMP)
+
+
+def _append(ds: h5py.Dataset, data: np.ndarray) -> None:
+    n = ds.shape[0]
+    ds.resize(n + data.shape[0], axis=0)
+    ds[n:] = data
+
+
+def append_series(path: str, t: float, ke_per_particle: float, n_contacts: int) -> None:
+    with _open(path, "r+") as f:
+        ts = f["timeseries"]
+        _append(ts["t"], np.array([t]))
+        _append(ts["ke_per_particle"], np.array([ke_per_particle]))
+        _append(ts["n_contacts"], np.array([n_contacts], dtype=np.int64))
+
+
+def append_frame(path: str, t: float, pos: np.ndarray, pos_unwrapped: np.ndarray,
+                 vel: np.ndarray, contacts: Mapping[str, np.ndarray]) -> None:
+    """One snapshot and its contacts (arrays keyed like CONTACT_FIELDS, equal lengths)."""
+    with _open(path, "r+") as f:
+        sn = f["snapshots"]
+        _append(sn["t"], np.array([t]))
+        _append(sn["pos"], pos[None])
+        _append(sn["pos_unwrapped"], pos_unwrapped[None])
+        _append(sn["vel"], vel[None])
+        c = f["contacts"]
+        for name, (_tail, dt) in CONTACT_FIELDS.items():
+            _append(c[name], np.asarray(contacts[name], dtype=dt))
+        off = c["frame_offset"]
+        _append(off, np.array([off[-1] + len(contacts["i"])], dtype=np.int64))
+
+
+def counts(path: str) -> dict[str, int]:
+    """Rows written so far: the state a checkpoint refers to."""
+    with _open(path, "r") as f:
+        return {"n_series": int(f["timeseries/t"].shape[0]),
+                "n_frames": int(f["snapshots/t"].shape[0]),
+                "n_contacts": int(f["contacts/i"].shape[0])}
+
+
+def truncate(path: str, n_series: int, n_frames: int, n_contacts: int) -> None:
+    """Drop rows written after a checkpoint, so a resumed run neither loses nor repeats any."""
+    with _open(path, "r+") as f:
+        have = (f["timeseries/t"].shape[0], f["snapshots/t"].shape[0], f["contacts/i"].shape[0])
+        if have[0] < n_series or have[1] < n_frames or have[2] < n_contacts:
+            raise ValueError(f"run file has fewer rows {have} than its checkpoint "
+                             f"({n_series}, {n_frames}, {n_contacts})")
+        for name in ("t", "ke_per_particle", "n_contacts"):
+            f["timeseries"][name].resize(n_series, axis=0)
+        for name in ("t", "pos", "pos_unwrapped", "vel"):
+            f["snapshots"][name].resize(n_frames, axis=0)
+        f["contacts/frame_offset"].resize(n_frames + 1, axis=0)
+        for name in CONTACT_FIELDS:
+            f["contacts"][name].resize(n_contacts, axis=0)
+        f.attrs["complete"] = np.bool_(False)
+
+
+def read_attrs(path: str) -> dict[str, object]:
+    with _open(path, "r") as f:
+        return {k: (v.item() if isinstance(v, np.generic) else v) for k, v in f.attrs.items()}
+
+
+def set_attrs(path: str, **attrs: object) -> None:
+    with _open(path, "r+") as f:
+        for k, v in attrs.items():
+            f.attrs[k] = _attr(v)
