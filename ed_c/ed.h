@@ -34,6 +34,7 @@ typedef struct Params {
     double nu;
     double checkpoint_every;
     double collapse_rate;      /* events per particle per unit time that count as collapse */
+    double max_tc_fraction;    /* forced-elastic share of collisions that counts as collapse */
     int64_t max_events;        /* 0 = unlimited (testing / benchmarking aid) */
 } Params;
 
@@ -75,6 +76,7 @@ typedef struct Meas {
     /* box-mode scalars over the window */
     double box_kin, box_vir, box_T;
     int64_t box_ns, box_ncoll;
+    int64_t n_seen, n_above;   /* sphere samples, and those with centre at or above y_top */
 } Meas;
 
 typedef struct Sim {

@@ -192,7 +192,7 @@ static int write_attrs(hid_t f, Run *R)
         | attr_d(f, "dt_series", P->dt_series) | attr_d(f, "dt_sample", P->dt_sample)
         | attr_i(f, "n_blocks", P->n_blocks) | attr_d(f, "y_top", S->M.y_top)
         | attr_d(f, "tc", P->tc) | attr_s(f, "tc_mode", P->tc_mode == TC_PAIR ? "pair" : "particle")
-        | attr_d(f, "checkpoint_every", P->checkpoint_every) | attr_d(f, "collapse_rate", P->collapse_rate);
+        | attr_d(f, "checkpoint_every", P->checkpoint_every) | attr_d(f, "collapse_rate", P->collapse_rate) | attr_d(f, "max_tc_fraction", P->max_tc_fraction);
     rc |= attr_i(f, "n_collisions", (int64_t)S->n_coll) | attr_i(f, "n_tc_elastic", (int64_t)S->n_tc)
         | attr_i(f, "n_pair_collisions", (int64_t)S->n_pair) | attr_i(f, "n_base_collisions", (int64_t)S->n_base)
         | attr_i(f, "n_events", (int64_t)S->n_events) | attr_i(f, "n_cell_crossings", (int64_t)S->n_cross)
@@ -200,6 +200,7 @@ static int write_attrs(hid_t f, Run *R)
         | attr_i(f, "n_tc_ring_overflow", (int64_t)S->n_ring_overflow)
         | attr_d(f, "max_overlap", S->max_overlap) | attr_d(f, "t_reached", S->t)
         | attr_d(f, "wall_seconds", R->wall_used);
+    if (S->M.n_seen > 0) rc |= attr_d(f, "fraction_above_y_top", (double)S->M.n_above / S->M.n_seen);
     if (P->geometry == GEO_BOX) {
         rc |= attr_i(f, "n", S->N) | attr_d(f, "nu", P->nu) | attr_d(f, "box_side", S->L[0]);
         const Meas *M = &S->M;
@@ -296,8 +297,23 @@ int h5_truncate(Run *R, char *err, size_t errlen)
     return rc;
 }
 
+/* 1 if path is an HDF5 file whose root attribute complete is true, 0 otherwise */
+int h5_is_complete(const char *path)
+{
+    h5_quiet();
+    hid_t f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (f < 0) return 0;
+    int8_t c = 0;
+    if (H5Aexists(f, "complete") > 0) {
+        hid_t a = H5Aopen(f, "complete", H5P_DEFAULT);
+        if (a >= 0) { if (H5Aread(a, H5T_NATIVE_INT8, &c) < 0) c = 0; H5Aclose(a); }
+    }
+    H5Fclose(f);
+    return c != 0;
+}
+
 /* ---------------- checkpoint ---------------- */
-#define CK_MAGIC "EDCKPT02"
+#define CK_MAGIC "EDCKPT03"
 typedef struct { FILE *f; uint64_t h; int rd, bad; } Ck;
 static void ck_io(Ck *c, void *p, size_t n)
 {
@@ -314,6 +330,9 @@ static void ck_body(Ck *c, Run *R, Params *P)
 {
     Sim *S = &R->S;
     int N = S->N;
+    uint32_t sz[3] = { (uint32_t)sizeof(Params), (uint32_t)sizeof(Meas), (uint32_t)ED_RING };
+    CKA(c, sz, 3);
+    if (c->rd && (sz[0] != sizeof(Params) || sz[1] != sizeof(Meas) || sz[2] != ED_RING)) { c->bad = 1; return; }
     CKV(c, *P);
     CKV(c, S->N); CKV(c, S->ncell);
     CKV(c, S->t); CKA(c, S->g, 3); CKV(c, S->gravity); CKV(c, S->switched); CKV(c, S->measure);
@@ -325,7 +344,7 @@ static void ck_body(Ck *c, Run *R, Params *P)
     CKA(c, S->ring_p, (size_t)ED_RING * N); CKA(c, S->ring_t, (size_t)ED_RING * N); CKA(c, S->ring_h, N);
     Meas *M = &S->M;
     CKA(c, M->acc, (size_t)M->nb * M->nf * A_K); CKA(c, M->nsamp, M->nb);
-    CKV(c, M->box_kin); CKV(c, M->box_vir); CKV(c, M->box_T); CKV(c, M->box_ns); CKV(c, M->box_ncoll);
+    CKV(c, M->box_kin); CKV(c, M->box_vir); CKV(c, M->box_T); CKV(c, M->box_ns); CKV(c, M->box_ncoll); CKV(c, M->n_seen); CKV(c, M->n_above);
     CKV(c, R->k_series); CKV(c, R->k_sample); CKV(c, R->k_ckpt); CKV(c, R->ts_rows); CKV(c, R->df_frames);
     CKV(c, R->nb_done); CKV(c, R->wall_used); CKV(c, R->win_events); CKV(c, R->win_coll); CKV(c, R->win_wall);
 }
@@ -361,7 +380,15 @@ int ckpt_read(Run *R, Params *P, int full, char *err, size_t errlen)
     char magic[8];
     CKA(&c, magic, 8);
     if (c.bad || memcmp(magic, CK_MAGIC, 8) != 0) { fclose(c.f); snprintf(err, errlen, "%s is not an edchute checkpoint", R->ckpt_path); return -1; }
-    if (!full) { CKV(&c, *P); fclose(c.f); if (c.bad) { snprintf(err, errlen, "checkpoint %s is truncated", R->ckpt_path); return -1; } return 0; }
+    if (!full) {
+        uint32_t sz[3];
+        CKA(&c, sz, 3);
+        if (!c.bad && (sz[0] != sizeof(Params) || sz[1] != sizeof(Meas) || sz[2] != ED_RING)) c.bad = 1;
+        CKV(&c, *P);
+        fclose(c.f);
+        if (c.bad) { snprintf(err, errlen, "checkpoint %s is truncated or from another edchute version", R->ckpt_path); return -1; }
+        return 0;
+    }
     Params Pc;
     int N0 = R->S.N, nc0 = R->S.ncell;
     ck_body(&c, R, &Pc);

@@ -72,6 +72,8 @@ static const char *HELP =
 "  --collapse-rate R       stop as inelastic collapse when events per particle per unit time\n"
 "                          exceed R over a window of 2^20 events [1e5], or after 10^5\n"
 "                          consecutive events less than 1e-14 apart\n"
+"  --max-tc-fraction F     also stop as collapse when more than F of the collisions in such a\n"
+"                          window are forced elastic by the TC model [0.5]\n"
 "  --quiet                 no progress lines on stderr\n"
 "  --help                  this text\n"
 "Exit status: 0 done, 2 bad input, 3 inelastic collapse (file valid, complete = 0),\n"
@@ -79,7 +81,7 @@ static const char *HELP =
 
 enum { O_OUT = 1, O_OVERWRITE, O_THETA, O_THETA_START, O_T_START, O_E, O_LAYERS, O_LX, O_LZ, O_SEED,
        O_T_AVG, O_T_END, O_DT_SERIES, O_DT_SAMPLE, O_NBLOCKS, O_YTOP, O_TC, O_TC_MODE, O_GEOM, O_N,
-       O_NU, O_CKPT, O_COLLAPSE, O_RESUME, O_QUIET, O_HELP, O_COUNT };
+       O_NU, O_CKPT, O_COLLAPSE, O_MAXTC, O_RESUME, O_QUIET, O_HELP, O_COUNT };
 
 static double parse_d(const char *opt, const char *s)
 {
@@ -118,6 +120,7 @@ static void validate(const Params *P)
     if (!(P->tc >= 0.0)) die(EXIT_BADINPUT, "--tc must be >= 0, got %g", P->tc);
     if (!(P->checkpoint_every > 0.0)) die(EXIT_BADINPUT, "--checkpoint-every must be > 0, got %g", P->checkpoint_every);
     if (!(P->collapse_rate > 0.0)) die(EXIT_BADINPUT, "--collapse-rate must be > 0, got %g", P->collapse_rate);
+    if (!(P->max_tc_fraction > 0.0 && P->max_tc_fraction <= 1.0)) die(EXIT_BADINPUT, "--max-tc-fraction must be in (0, 1], got %g", P->max_tc_fraction);
     if (P->geometry == GEO_CHUTE) {
         if (P->y_top != 0.0 && !(P->y_top >= 1.0 && P->y_top == floor(P->y_top) && P->y_top <= 100000))
             die(EXIT_BADINPUT, "--y-top must be a positive integer, got %g", P->y_top);
@@ -205,7 +208,7 @@ int main(int argc, char **argv)
         {"tc", required_argument, 0, O_TC}, {"tc-mode", required_argument, 0, O_TC_MODE},
         {"geometry", required_argument, 0, O_GEOM}, {"n", required_argument, 0, O_N},
         {"nu", required_argument, 0, O_NU}, {"checkpoint-every", required_argument, 0, O_CKPT},
-        {"collapse-rate", required_argument, 0, O_COLLAPSE}, {"resume", no_argument, 0, O_RESUME},
+        {"collapse-rate", required_argument, 0, O_COLLAPSE}, {"max-tc-fraction", required_argument, 0, O_MAXTC}, {"resume", no_argument, 0, O_RESUME},
         {"quiet", no_argument, 0, O_QUIET}, {"help", no_argument, 0, O_HELP}, {0, 0, 0, 0}};
     opterr = 0;
     int c, li;
@@ -251,6 +254,7 @@ int main(int argc, char **argv)
         case O_NU: P.nu = parse_d(nm, optarg); break;
         case O_CKPT: P.checkpoint_every = parse_d(nm, optarg); break;
         case O_COLLAPSE: P.collapse_rate = parse_d(nm, optarg); break;
+        case O_MAXTC: P.max_tc_fraction = parse_d(nm, optarg); break;
         case O_RESUME: P.resume = 1; break;
         case O_QUIET: P.quiet = 1; break;
         case O_HELP: fputs(HELP, stdout); return 0;
@@ -266,6 +270,10 @@ int main(int argc, char **argv)
 
     if (P.resume) {
         Params Pc;
+        if (access(R.ckpt_path, F_OK) != 0 && h5_is_complete(P.out)) {
+            if (!P.quiet) fprintf(stderr, "edchute: %s is already complete; nothing to resume\n", P.out);
+            return 0;
+        }
         if (ckpt_read(&R, &Pc, 0, err, sizeof err)) die(EXIT_BADINPUT, "%s", err);
 #define SAME(flag, field, name) if (given[flag] && memcmp(&P.field, &Pc.field, sizeof P.field)) die(EXIT_BADINPUT, "--%s differs from the checkpoint being resumed", name)
         SAME(O_THETA, theta, "theta"); SAME(O_THETA_START, theta_start, "theta-start"); SAME(O_T_START, t_start, "t-start");
@@ -274,7 +282,7 @@ int main(int argc, char **argv)
         SAME(O_DT_SERIES, dt_series, "dt-series"); SAME(O_DT_SAMPLE, dt_sample, "dt-sample");
         SAME(O_NBLOCKS, n_blocks, "n-blocks"); SAME(O_YTOP, y_top, "y-top"); SAME(O_TC, tc, "tc");
         SAME(O_TC_MODE, tc_mode, "tc-mode"); SAME(O_GEOM, geometry, "geometry"); SAME(O_N, n, "n");
-        SAME(O_NU, nu, "nu"); SAME(O_CKPT, checkpoint_every, "checkpoint-every"); SAME(O_COLLAPSE, collapse_rate, "collapse-rate");
+        SAME(O_NU, nu, "nu"); SAME(O_CKPT, checkpoint_every, "checkpoint-every"); SAME(O_COLLAPSE, collapse_rate, "collapse-rate"); SAME(O_MAXTC, max_tc_fraction, "max-tc-fraction");
         memcpy(Pc.out, P.out, sizeof P.out);
         Pc.quiet = P.quiet; Pc.resume = 1; Pc.overwrite = 0;
         P = Pc;
@@ -315,7 +323,7 @@ int main(int argc, char **argv)
     sigaction(SIGTERM, &sa, NULL);
 
     double wall0 = wall_now(), last_print = wall0, print_t = S->t;
-    uint64_t print_ev = S->n_events, win_ev0 = S->n_events;
+    uint64_t print_ev = S->n_events, win_ev0 = S->n_events, win_c0 = S->n_coll, win_tc0 = S->n_tc;
     double win_t0 = S->t;
     int64_t streak = 0;
     const int64_t K = S->M.K;
@@ -339,7 +347,10 @@ int main(int argc, char **argv)
                 double rate = dt > 0 ? (double)(S->n_events - win_ev0) / (dt * S->N) : ED_INF;
                 if (rate > P.collapse_rate)
                     stop_run(&R, EXIT_COLLAPSE, wall0, "inelastic collapse at t=%.12g: %.3g events per particle per unit time (limit %.3g)", S->t, rate, P.collapse_rate);
-                win_ev0 = S->n_events; win_t0 = S->t;
+                uint64_t dc = S->n_coll - win_c0, dtc = S->n_tc - win_tc0;
+                if (dc > 0 && (double)dtc > P.max_tc_fraction * dc && P.e < 1.0)
+                    stop_run(&R, EXIT_COLLAPSE, wall0, "inelastic collapse at t=%.12g: %.1f%% of the last %llu collisions forced elastic by the TC model (limit %.3g%%)", S->t, 100.0 * dtc / dc, (unsigned long long)dc, 100.0 * P.max_tc_fraction);
+                win_ev0 = S->n_events; win_t0 = S->t; win_c0 = S->n_coll; win_tc0 = S->n_tc;
             }
             if ((S->n_events & 0xFFFF) == 0) {
                 if (g_signal) {

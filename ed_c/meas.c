@@ -110,6 +110,8 @@ void meas_sample(Sim *S, int64_t k)
         double y = p[1];
         if (per) { y += S->yoff[i]; y -= L * floor(y / L); }
         int j = (int)floor(y * 10.0);
+        M->n_seen++;
+        if (j >= M->nf) M->n_above++;
         if (j >= 0 && j < M->nf) {
             double *s = strip(M, b, j), cc = c[0]*c[0] + c[1]*c[1] + c[2]*c[2];
             s[A_CNT] += 1.0;

@@ -20,7 +20,7 @@ void params_default(Params *P)
     P->t_avg_start = 100.0; P->t_end = 600.0; P->dt_series = 0.5; P->dt_sample = 0.1;
     P->n_blocks = 5; P->y_top = 0.0; P->tc = 1e-5; P->tc_mode = TC_PARTICLE;
     P->geometry = GEO_CHUTE; P->n = 1372; P->nu = 0.3; P->checkpoint_every = 10.0;
-    P->collapse_rate = 1e5; P->max_events = 0;
+    P->collapse_rate = 1e5; P->max_tc_fraction = 0.5; P->max_events = 0;
 }
 
 /* ---------------- rng: xoshiro256** seeded by splitmix64 ---------------- */
@@ -214,13 +214,13 @@ static inline int ev_insert(Sim *S, int i, double t, int32_t p, uint32_t c)
     if (!(t < S->hor[i])) return 0;
     size_t o = (size_t)ED_KEV * i;
     double *et = S->ev_t + o;
+    int n = S->ev_n[i];
+    if (n == ED_KEV && !(t < et[n - 1])) { S->hor[i] = t; return 0; }   /* not kept: bounds what is known */
     int32_t *ep = S->ev_p + o;
     uint32_t *ec = S->ev_c + o;
-    int n = S->ev_n[i];
     for (int m = 0; m < n; m++) if (et[m] == t && ep[m] == p) return 0;   /* already known */
     if (n == ED_KEV) {
-        if (!(t < et[n - 1])) { S->hor[i] = t; return 0; }
-        if (et[n - 1] < S->hor[i]) S->hor[i] = et[n - 1];   /* the dropped entry bounds what is known */
+        if (et[n - 1] < S->hor[i]) S->hor[i] = et[n - 1];                 /* the dropped entry */
         n--;
     }
     int q = n;

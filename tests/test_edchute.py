@@ -213,10 +213,12 @@ def test_resume_after_kill(exe, tmp_path):
     with h5py.File(part, "r") as f:                          # a killed run leaves a readable file
         assert not bool(f.attrs["complete"])
         assert f["timeseries/t"].shape[0] >= 3
+    # options given on resume must match the checkpoint
+    r = run(exe, ["--out", str(part), "--resume", "--e", "0.8"])
+    assert r.returncode != 0 and len(r.stderr.strip().splitlines()) == 1
     r = run(exe, ["--out", str(part), "--resume", "--quiet"])
     assert r.returncode == 0, r.stderr
     assert not ck.exists()
     _same_files(full, part)
-    # options given on resume must match the checkpoint
-    r = run(exe, ["--out", str(part), "--resume", "--e", "0.8"])
-    assert r.returncode != 0
+    r = run(exe, ["--out", str(part), "--resume"])             # nothing left to do
+    assert r.returncode == 0 and "already complete" in r.stderr
