@@ -120,6 +120,7 @@ typedef struct Sim {
     uint64_t n_events, n_coll, n_pair, n_base, n_cross, n_tc, n_invalid, n_rescan, n_ring_overflow, n_grazing;
     uint64_t n_coll_interval, n_tc_interval;
     double max_overlap;        /* largest 1 - distance seen at a collision */
+    double max_gap;            /* largest distance - 1 seen at a collision */
     Meas M;
     int measure;               /* accumulate contact quantities (inside window) */
     /* testing hook, called after every event: type 0 cell crossing (j = -1), 1 pair (i < j),

@@ -198,7 +198,7 @@ static int write_attrs(hid_t f, Run *R)
         | attr_i(f, "n_events", (int64_t)S->n_events) | attr_i(f, "n_cell_crossings", (int64_t)S->n_cross)
         | attr_i(f, "n_stale_events", (int64_t)S->n_invalid) | attr_i(f, "n_stale_rescans", (int64_t)S->n_rescan) | attr_i(f, "n_grazing", (int64_t)S->n_grazing)
         | attr_i(f, "n_tc_ring_overflow", (int64_t)S->n_ring_overflow)
-        | attr_d(f, "max_overlap", S->max_overlap) | attr_d(f, "t_reached", S->t)
+        | attr_d(f, "max_overlap", S->max_overlap) | attr_d(f, "max_contact_gap", S->max_gap) | attr_d(f, "t_reached", S->t)
         | attr_d(f, "wall_seconds", R->wall_used);
     if (S->M.n_seen > 0) rc |= attr_d(f, "fraction_above_y_top", (double)S->M.n_above / S->M.n_seen);
     if (P->geometry == GEO_BOX) {
@@ -338,7 +338,7 @@ static void ck_body(Ck *c, Run *R, Params *P)
     CKV(c, S->t); CKA(c, S->g, 3); CKV(c, S->gravity); CKV(c, S->switched); CKV(c, S->measure);
     CKV(c, S->n_events); CKV(c, S->n_coll); CKV(c, S->n_pair); CKV(c, S->n_base); CKV(c, S->n_cross);
     CKV(c, S->n_tc); CKV(c, S->n_invalid); CKV(c, S->n_rescan); CKV(c, S->n_ring_overflow); CKV(c, S->n_grazing);
-    CKV(c, S->n_coll_interval); CKV(c, S->n_tc_interval); CKV(c, S->max_overlap);
+    CKV(c, S->n_coll_interval); CKV(c, S->n_tc_interval); CKV(c, S->max_overlap); CKV(c, S->max_gap);
     CKA(c, S->x, 3 * N); CKA(c, S->v, 3 * N); CKA(c, S->t0, N); CKA(c, S->U, 3 * N); CKA(c, S->yoff, N);
     CKA(c, S->cnt, N); CKA(c, S->tlast, N);
     CKA(c, S->ring_p, (size_t)ED_RING * N); CKA(c, S->ring_t, (size_t)ED_RING * N); CKA(c, S->ring_h, N);

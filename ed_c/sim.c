@@ -424,6 +424,7 @@ void collide_pair(Sim *S, int i, int j, double t)
     }
     double dist = sqrt(dot3(r, r));
     if (1.0 - dist > S->max_overlap) S->max_overlap = 1.0 - dist;
+    if (dist - 1.0 > S->max_gap) S->max_gap = dist - 1.0;
     for (int a = 0; a < 3; a++) n[a] = r[a] / dist;
     double vn = dot3(dv, n);
     S->cnt[i]++; S->cnt[j]++;
@@ -464,6 +465,7 @@ void collide_base(Sim *S, int i, int b, double t)
     for (int a = 0; a < 3; a++) r[a] = xi[a] - c[a];
     double dist = sqrt(dot3(r, r));
     if (1.0 - dist > S->max_overlap) S->max_overlap = 1.0 - dist;
+    if (dist - 1.0 > S->max_gap) S->max_gap = dist - 1.0;
     for (int a = 0; a < 3; a++) n[a] = r[a] / dist;
     double vn = dot3(vi, n);
     S->cnt[i]++;

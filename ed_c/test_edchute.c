@@ -273,8 +273,10 @@ static void test_box_eos(void)
     double Pk = S.M.box_kin / S.M.box_ns / (3 * V), Pc = S.M.box_vir / (3 * V * win), T = S.M.box_T / S.M.box_ns;
     double n = S.N / V, Z = (Pk + Pc) / (n * T), nu = P.nu;
     double Zcs = (1 + nu + nu*nu - nu*nu*nu) / pow(1 - nu, 3);
-    printf("elastic box N=500 nu=0.3: Z = P/(nT) = %.4f, Carnahan-Starling %.4f (%.2f%%)\n", Z, Zcs, 100 * (Z / Zcs - 1));
-    CHECK(fabs(Z / Zcs - 1) < 0.02, "compressibility %.4f vs CS %.4f", Z, Zcs);
+    double Zk = (1 + nu + nu*nu - 2.0 / 3.0 * (nu*nu*nu + nu*nu*nu*nu)) / pow(1 - nu, 3);   /* Kolafa */
+    printf("elastic box N=500 nu=0.3: Z = P/(nT) = %.4f; Kolafa %.4f (%+.2f%%), Carnahan-Starling %.4f (%+.2f%%)\n",
+           Z, Zk, 100 * (Z / Zk - 1), Zcs, 100 * (Z / Zcs - 1));
+    CHECK(fabs(Z / Zk - 1) < 0.015, "compressibility %.4f vs %.4f", Z, Zk);
     sim_free(&S);
 }
 

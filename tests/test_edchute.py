@@ -102,6 +102,7 @@ def test_schema(short_run):
         assert N == 9 * 9 * 4 and f.attrs["holdup"] == pytest.approx(N / 100)
         assert f.attrs["n_collisions"] > 0 and 0 <= f.attrs["n_tc_elastic"] <= f.attrs["n_collisions"]
         assert 0 <= f.attrs["max_overlap"] < 1e-9                  # round-off only, at every collision
+        assert f.attrs["max_contact_gap"] < 1e-9
         for res, dy in (("fine", 0.1), ("coarse", 1.0)):
             g = f["profiles/" + res]
             assert g.attrs["dy"] == pytest.approx(dy) and g.attrs["n_blocks"] == 2
@@ -161,7 +162,7 @@ def test_box_mode(exe, tmp_path):
         assert f.attrs["geometry"] == "box" and bool(f.attrs["complete"])
         nu, T, P = f.attrs["nu"], f.attrs["temperature"], f.attrs["pressure"]
         n = 6 * nu / np.pi
-        Zcs = (1 + nu + nu**2 - nu**3) / (1 - nu) ** 3
+        Zcs = (1 + nu + nu**2 - 2 / 3 * (nu**3 + nu**4)) / (1 - nu) ** 3     # Kolafa's EOS
         assert T == pytest.approx(1.0, rel=1e-6)                 # elastic: T stays 1
         assert P / (n * T) == pytest.approx(Zcs, rel=0.05)
         assert f.attrs["collisions_per_particle_per_time"] > 0
