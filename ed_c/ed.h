@@ -35,7 +35,6 @@ typedef struct Params {
     double checkpoint_every;
     double collapse_rate;      /* events per particle per unit time that count as collapse */
     double max_tc_fraction;    /* forced-elastic share of collisions that counts as collapse */
-    int64_t max_events;        /* 0 = unlimited (testing / benchmarking aid) */
 } Params;
 
 void params_default(Params *P);
@@ -97,6 +96,8 @@ typedef struct Sim {
     int32_t *U;                /* unwrapped cell coordinates [3N] */
     int32_t *cell, *head, *next, *prev;
     int32_t *nbr;              /* 27 neighbour cells per cell (-1 padded) */
+    int8_t *nbw;               /* their periodic wraps (-1, 0, 1) per axis */
+    int32_t *img;              /* periodic image of each sphere's cell: floor(U / nc) [3N] */
     double *yoff;              /* box: accumulated y image offset (unwrapped y = x[1] + yoff) */
     /* events */
     /* per particle: its ED_KEV earliest known collisions, sorted (partner >= 0 flowing, < 0 base

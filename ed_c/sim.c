@@ -20,7 +20,7 @@ void params_default(Params *P)
     P->t_avg_start = 100.0; P->t_end = 600.0; P->dt_series = 0.5; P->dt_sample = 0.1;
     P->n_blocks = 5; P->y_top = 0.0; P->tc = 1e-5; P->tc_mode = TC_PARTICLE;
     P->geometry = GEO_CHUTE; P->n = 1372; P->nu = 0.3; P->checkpoint_every = 10.0;
-    P->collapse_rate = 1e5; P->max_tc_fraction = 0.5; P->max_events = 0;
+    P->collapse_rate = 1e5; P->max_tc_fraction = 0.5;
 }
 
 /* ---------------- rng: xoshiro256** seeded by splitmix64 ---------------- */
@@ -188,6 +188,7 @@ static void cell_coord_init(Sim *S, int i)
         int u = (int)floor(p[a] / S->w[a]);
         if (!S->per[a]) { if (u < 0) u = 0; if (u > S->nc[a] - 1) u = S->nc[a] - 1; }
         S->U[3*i+a] = u;
+        S->img[3*i+a] = S->per[a] ? fdiv(u, S->nc[a]) : 0;
     }
 }
 
@@ -265,52 +266,69 @@ static inline void steal(Sim *S, int i, int k, double t)
  * loop runs at the arithmetic's pace), then the few that collide are recorded.  The values are
  * those of pair_event_time() bit for bit. */
 #define CAND_MAX 256
-static void scan_cands(Sim *S, int i, const int32_t *cand, int n)
+static void scan_cands(Sim *S, int i, const int32_t *cand, const int8_t *cw, int n)
 {
     double tt[CAND_MAX];
     const double *xi = S->x + 3*i, *vi = S->v + 3*i, *g = S->g;
     const double ti = S->t0[i];
-    const int32_t *Ui = S->U + 3*i;
-    for (int m = 0; m < n; m++) {
-        int k = cand[m];
-        const double *xk = S->x + 3*k, *vk = S->v + 3*k;
-        const int32_t *Uk = S->U + 3*k;
-        double tk = S->t0[k];
-        double tr = ti > tk ? ti : tk, di = tr - ti, dk = tr - tk;
-        double r[3], c[3];
-        for (int a = 0; a < 3; a++) {
-            /* image of k next to i: s = floor((d + 1) / nc), |s| small */
-            int x = Ui[a] - Uk[a] + 1, s = 0;
-            if ((unsigned)x > 2u && S->per[a]) {
-                int nc = S->nc[a];
-                while (x < 0) { x += nc; s--; }
-                while (x >= nc) { x -= nc; s++; }
+    const int32_t *mi = S->img + 3*i;
+    const double L0 = S->L[0], L1 = S->L[1], L2 = S->L[2];
+    if (S->gravity) {
+        for (int m = 0; m < n; m++) {
+            int k = cand[m];
+            const double *xk = S->x + 3*k, *vk = S->v + 3*k;
+            const int32_t *mk = S->img + 3*k;
+            double tk = S->t0[k];
+            double tr = ti > tk ? ti : tk, di = tr - ti, dk = tr - tk;
+            /* image of k next to i */
+            double sh[3] = { (mi[0] - mk[0] + cw[3*m]) * L0, (mi[1] - mk[1] + cw[3*m+1]) * L1,
+                             (mi[2] - mk[2] + cw[3*m+2]) * L2 };
+            double r[3], c[3];
+            for (int a = 0; a < 3; a++) {
+                r[a] = (xi[a] + (vi[a] + 0.5 * g[a] * di) * di) - (xk[a] + (vk[a] + 0.5 * g[a] * dk) * dk) - sh[a];
+                c[a] = (vi[a] + g[a] * di) - (vk[a] + g[a] * dk);
             }
-            double sh = s * S->L[a];
-            r[a] = (xi[a] + (vi[a] + 0.5 * g[a] * di) * di) - (xk[a] + (vk[a] + 0.5 * g[a] * dk) * dk) - sh;
-            c[a] = (vi[a] + g[a] * di) - (vk[a] + g[a] * dk);
+            double tau = pair_tau(r, c);
+            tt[m] = tau == ED_INF ? ED_INF : tr + tau;
         }
-        double tau = pair_tau(r, c);
-        tt[m] = tau == ED_INF ? ED_INF : tr + tau;
+    } else {             /* the same arithmetic with g = 0 terms dropped (identical values) */
+        for (int m = 0; m < n; m++) {
+            int k = cand[m];
+            const double *xk = S->x + 3*k, *vk = S->v + 3*k;
+            const int32_t *mk = S->img + 3*k;
+            double tk = S->t0[k];
+            double tr = ti > tk ? ti : tk, di = tr - ti, dk = tr - tk;
+            double sh[3] = { (mi[0] - mk[0] + cw[3*m]) * L0, (mi[1] - mk[1] + cw[3*m+1]) * L1,
+                             (mi[2] - mk[2] + cw[3*m+2]) * L2 };
+            double r[3], c[3];
+            for (int a = 0; a < 3; a++) {
+                r[a] = (xi[a] + vi[a] * di) - (xk[a] + vk[a] * dk) - sh[a];
+                c[a] = vi[a] - vk[a];
+            }
+            double tau = pair_tau(r, c);
+            tt[m] = tau == ED_INF ? ED_INF : tr + tau;
+        }
     }
     for (int m = 0; m < n; m++)
         if (tt[m] != ED_INF) steal(S, i, cand[m], tt[m]);
 }
 
-/* scan the particles of the given cells against i */
-static void scan_cells(Sim *S, int i, const int32_t *cells, int ncell)
+/* scan the particles of the given cells (with their periodic wraps relative to i's cell) */
+static void scan_cells(Sim *S, int i, const int32_t *cells, const int8_t *wraps, int ncell)
 {
     int32_t cand[CAND_MAX];
+    int8_t cw[3 * CAND_MAX];
     int n = 0;
     for (int q = 0; q < ncell; q++) {
         if (cells[q] < 0) break;
         for (int k = S->head[cells[q]]; k >= 0; k = S->next[k]) {
             if (k == i) continue;
-            cand[n++] = k;
-            if (n == CAND_MAX) { scan_cands(S, i, cand, n); n = 0; }
+            cand[n] = k;
+            cw[3*n] = wraps[3*q]; cw[3*n+1] = wraps[3*q+1]; cw[3*n+2] = wraps[3*q+2];
+            if (++n == CAND_MAX) { scan_cands(S, i, cand, cw, n); n = 0; }
         }
     }
-    if (n) scan_cands(S, i, cand, n);
+    if (n) scan_cands(S, i, cand, cw, n);
 }
 
 static void base_scan(Sim *S, int i)
@@ -340,7 +358,7 @@ static void base_scan(Sim *S, int i)
 static void scan_full(Sim *S, int i)
 {
     ev_clear(S, i);
-    scan_cells(S, i, S->nbr + (size_t)27 * S->cell[i], 27);
+    scan_cells(S, i, S->nbr + (size_t)27 * S->cell[i], S->nbw + (size_t)81 * S->cell[i], 27);
     if (S->geo == GEO_CHUTE && S->U[3*i+1] <= 1) base_scan(S, i);
 }
 
@@ -351,12 +369,18 @@ static void build_nbr(Sim *S)
             for (int cz = 0; cz < S->nc[2]; cz++) {
                 int c = (cx * S->nc[1] + cy) * S->nc[2] + cz, q = 0;
                 int32_t *nb = S->nbr + (size_t)27 * c;
+                int8_t *nw = S->nbw + (size_t)81 * c;
                 for (int dx = -1; dx <= 1; dx++)
                     for (int dy = -1; dy <= 1; dy++) {
-                        int y = cy + dy;
-                        if (S->per[1]) y = imod(y, S->nc[1]); else if (y < 0 || y >= S->nc[1]) continue;
-                        for (int dz = -1; dz <= 1; dz++)
-                            nb[q++] = (imod(cx + dx, S->nc[0]) * S->nc[1] + y) * S->nc[2] + imod(cz + dz, S->nc[2]);
+                        int y = cy + dy, wy = 0;
+                        if (S->per[1]) { wy = fdiv(y, S->nc[1]); y = imod(y, S->nc[1]); }
+                        else if (y < 0 || y >= S->nc[1]) continue;
+                        for (int dz = -1; dz <= 1; dz++) {
+                            nb[q] = (imod(cx + dx, S->nc[0]) * S->nc[1] + y) * S->nc[2] + imod(cz + dz, S->nc[2]);
+                            nw[3*q] = (int8_t)fdiv(cx + dx, S->nc[0]); nw[3*q+1] = (int8_t)wy;
+                            nw[3*q+2] = (int8_t)fdiv(cz + dz, S->nc[2]);
+                            q++;
+                        }
                     }
                 for (; q < 27; q++) nb[q] = -1;
             }
@@ -370,17 +394,21 @@ static void scan_layer(Sim *S, int i, int a, int d)
     c[0] = imod(U[0], S->nc[0]); c[2] = imod(U[2], S->nc[2]);
     c[1] = S->per[1] ? imod(U[1], S->nc[1]) : U[1];
     int b1 = (a + 1) % 3, b2 = (a + 2) % 3, cl[9], nq = 0;
+    int8_t wr[27];
     for (int p = -1; p <= 1; p++)
         for (int q = -1; q <= 1; q++) {
             o[a] = c[a] + d; o[b1] = c[b1] + p; o[b2] = c[b2] + q;
-            int ok = 1;
+            int ok = 1, w[3] = {0, 0, 0};
             for (int m = 0; m < 3; m++) {
-                if (S->per[m]) o[m] = imod(o[m], S->nc[m]);
+                if (S->per[m]) { w[m] = fdiv(o[m], S->nc[m]); o[m] = imod(o[m], S->nc[m]); }
                 else if (o[m] < 0 || o[m] >= S->nc[m]) ok = 0;
             }
-            if (ok) cl[nq++] = (o[0] * S->nc[1] + o[1]) * S->nc[2] + o[2];
+            if (ok) {
+                for (int m = 0; m < 3; m++) wr[3*nq+m] = (int8_t)w[m];
+                cl[nq++] = (o[0] * S->nc[1] + o[1]) * S->nc[2] + o[2];
+            }
         }
-    scan_cells(S, i, cl, nq);
+    scan_cells(S, i, cl, wr, nq);
 }
 
 /* ---------------- TC model ---------------- */
@@ -516,6 +544,7 @@ int sim_step(Sim *S, double tlimit)
         int a = S->caxis[i], d = S->cdir[i];
         cell_remove(S, i);
         S->U[3*i+a] += d;
+        if (S->per[a]) S->img[3*i+a] = fdiv(S->U[3*i+a], S->nc[a]);
         cell_insert(S, i);
         S->n_cross++;
         compute_cross(S, i);
@@ -557,6 +586,7 @@ void sim_rebuild(Sim *S)
                 S->U[3*i+a] -= m * S->nc[a];
                 if (a == 1) S->yoff[i] += m * S->L[a];
             }
+            S->img[3*i+a] = 0;
         }
     }
     for (int c = 0; c < S->ncell; c++) S->head[c] = -1;
@@ -633,7 +663,7 @@ int sim_init(Sim *S, const Params *P, char *err, size_t errlen)
     S->ncell = S->nc[0] * S->nc[1] * S->nc[2];
     int N = S->N;
     ALLOC(S->x, 3*N); ALLOC(S->v, 3*N); ALLOC(S->t0, N); ALLOC(S->U, 3*N);
-    ALLOC(S->cell, N); ALLOC(S->head, S->ncell); ALLOC(S->nbr, (size_t)27 * S->ncell); ALLOC(S->next, N); ALLOC(S->prev, N); ALLOC(S->yoff, N);
+    ALLOC(S->cell, N); ALLOC(S->head, S->ncell); ALLOC(S->nbr, (size_t)27 * S->ncell); ALLOC(S->nbw, (size_t)81 * S->ncell); ALLOC(S->img, 3*N); ALLOC(S->next, N); ALLOC(S->prev, N); ALLOC(S->yoff, N);
     ALLOC(S->tcoll, N); ALLOC(S->tcross, N); ALLOC(S->hor, N); ALLOC(S->ev_t, (size_t)ED_KEV * N);
     ALLOC(S->ev_p, (size_t)ED_KEV * N); ALLOC(S->ev_c, (size_t)ED_KEV * N); ALLOC(S->ev_n, N); ALLOC(S->cnt, N);
     ALLOC(S->caxis, N); ALLOC(S->cdir, N); ALLOC(S->heap, N); ALLOC(S->hpos, N); ALLOC(S->key, N); ALLOC(S->hkey, N);
@@ -702,7 +732,7 @@ oom:
 
 void sim_free(Sim *S)
 {
-    free(S->x); free(S->v); free(S->t0); free(S->U); free(S->cell); free(S->head); free(S->nbr); free(S->next);
+    free(S->x); free(S->v); free(S->t0); free(S->U); free(S->cell); free(S->head); free(S->nbr); free(S->nbw); free(S->img); free(S->next);
     free(S->prev); free(S->yoff); free(S->tcoll); free(S->tcross); free(S->hor); free(S->ev_t); free(S->ev_p); free(S->ev_c); free(S->ev_n);
     free(S->cnt); free(S->caxis); free(S->cdir); free(S->heap); free(S->hpos); free(S->key); free(S->hkey);
     free(S->tlast); free(S->ring_p); free(S->ring_t); free(S->ring_h);
