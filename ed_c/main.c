@@ -157,7 +157,11 @@ static void git_commit(char *out, size_t n)
 }
 
 /* ---------------- run ---------------- */
-static double series_time(const Run *R, int64_t k) { return k * R->S.P.dt_series; }
+static double series_time(const Run *R, int64_t k)
+{
+    double t = k * R->S.P.dt_series, te = R->S.P.t_end;
+    return fabs(t - te) <= 1e-9 * fmax(1.0, te) ? te : t;     /* the last row is at t_end exactly */
+}
 static double sample_time(const Run *R, int64_t k) { return R->S.P.t_avg_start + k * R->S.P.dt_sample; }
 static double ckpt_time(const Run *R, int64_t k) { return k * R->S.P.checkpoint_every; }
 

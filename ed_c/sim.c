@@ -1,6 +1,8 @@
-/* Event-driven dynamics: lazy particle states, cell lists with exit events, one pending event per
- * particle in an indexed binary heap (stale events detected by per-particle collision counters,
- * earlier events "stolen" into a neighbour's slot), TC model, and the per-collision accumulators. */
+/* Event-driven dynamics: lazy particle states, cell lists with exit events, one heap entry per
+ * particle (its next cell exit or earliest known collision), a short sorted list of known
+ * collisions per particle with a horizon (stale entries detected by per-particle collision
+ * counters; a new pair time is offered to both partners), the TC model, and the per-collision
+ * accumulators. */
 #include "ed.h"
 #include <stdlib.h>
 #include <string.h>
@@ -262,52 +264,20 @@ static inline void steal(Sim *S, int i, int k, double t)
     }
 }
 
-/* Pair times of i with the candidates k: first all times (no data-dependent branches, so the
- * loop runs at the arithmetic's pace), then the few that collide are recorded.  The values are
- * those of pair_event_time() bit for bit. */
+/* Pair times of i with the candidates k (gathered from the cells first), then the few that
+ * collide are offered to both partners. */
 #define CAND_MAX 256
 static void scan_cands(Sim *S, int i, const int32_t *cand, const int8_t *cw, int n)
 {
     double tt[CAND_MAX];
-    const double *xi = S->x + 3*i, *vi = S->v + 3*i, *g = S->g;
-    const double ti = S->t0[i];
     const int32_t *mi = S->img + 3*i;
     const double L0 = S->L[0], L1 = S->L[1], L2 = S->L[2];
-    if (S->gravity) {
-        for (int m = 0; m < n; m++) {
-            int k = cand[m];
-            const double *xk = S->x + 3*k, *vk = S->v + 3*k;
-            const int32_t *mk = S->img + 3*k;
-            double tk = S->t0[k];
-            double tr = ti > tk ? ti : tk, di = tr - ti, dk = tr - tk;
-            /* image of k next to i */
-            double sh[3] = { (mi[0] - mk[0] + cw[3*m]) * L0, (mi[1] - mk[1] + cw[3*m+1]) * L1,
-                             (mi[2] - mk[2] + cw[3*m+2]) * L2 };
-            double r[3], c[3];
-            for (int a = 0; a < 3; a++) {
-                r[a] = (xi[a] + (vi[a] + 0.5 * g[a] * di) * di) - (xk[a] + (vk[a] + 0.5 * g[a] * dk) * dk) - sh[a];
-                c[a] = (vi[a] + g[a] * di) - (vk[a] + g[a] * dk);
-            }
-            double tau = pair_tau(r, c);
-            tt[m] = tau == ED_INF ? ED_INF : tr + tau;
-        }
-    } else {             /* the same arithmetic with g = 0 terms dropped (identical values) */
-        for (int m = 0; m < n; m++) {
-            int k = cand[m];
-            const double *xk = S->x + 3*k, *vk = S->v + 3*k;
-            const int32_t *mk = S->img + 3*k;
-            double tk = S->t0[k];
-            double tr = ti > tk ? ti : tk, di = tr - ti, dk = tr - tk;
-            double sh[3] = { (mi[0] - mk[0] + cw[3*m]) * L0, (mi[1] - mk[1] + cw[3*m+1]) * L1,
-                             (mi[2] - mk[2] + cw[3*m+2]) * L2 };
-            double r[3], c[3];
-            for (int a = 0; a < 3; a++) {
-                r[a] = (xi[a] + vi[a] * di) - (xk[a] + vk[a] * dk) - sh[a];
-                c[a] = vi[a] - vk[a];
-            }
-            double tau = pair_tau(r, c);
-            tt[m] = tau == ED_INF ? ED_INF : tr + tau;
-        }
+    for (int m = 0; m < n; m++) {
+        const int32_t *mk = S->img + 3*cand[m];
+        /* image of k next to i */
+        double sh[3] = { (mi[0] - mk[0] + cw[3*m]) * L0, (mi[1] - mk[1] + cw[3*m+1]) * L1,
+                         (mi[2] - mk[2] + cw[3*m+2]) * L2 };
+        tt[m] = pair_time_inl(S, i, cand[m], sh);
     }
     for (int m = 0; m < n; m++)
         if (tt[m] != ED_INF) steal(S, i, cand[m], tt[m]);
