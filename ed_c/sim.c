@@ -255,6 +255,19 @@ static inline int ev_pop_stale(Sim *S, int i)
     return 0;
 }
 
+/* drop stale head entries only if a usable entry remains (else leave them: the sphere rescans
+ * when its stale head reaches the top of the heap); returns 1 if the head changed */
+static inline int ev_fix_head(Sim *S, int i)
+{
+    size_t o = (size_t)ED_KEV * i;
+    const int32_t *ep = S->ev_p + o;
+    const uint32_t *ec = S->ev_c + o;
+    int n = S->ev_n[i], h = 0;
+    while (h < n && ep[h] >= 0 && S->cnt[ep[h]] != ec[h]) h++;
+    if (h == 0 || h == n || !(S->ev_t[o + h] <= S->hor[i])) return 0;
+    return ev_pop_stale(S, i);
+}
+
 static inline void steal(Sim *S, int i, int k, double t)
 {
     ev_insert(S, i, t, k, S->cnt[k]);
@@ -279,8 +292,14 @@ static void scan_cands(Sim *S, int i, const int32_t *cand, const int8_t *cw, int
                          (mi[2] - mk[2] + cw[3*m+2]) * L2 };
         tt[m] = pair_time_inl(S, i, cand[m], sh);
     }
-    for (int m = 0; m < n; m++)
-        if (tt[m] != ED_INF) steal(S, i, cand[m], tt[m]);
+    for (int m = 0; m < n; m++) {
+        int k = cand[m];
+        if (tt[m] != ED_INF) steal(S, i, k, tt[m]);
+        /* k's earliest collision was with i before i's velocity changed: drop it now rather than
+         * when it reaches the top of the heap */
+        size_t o = (size_t)ED_KEV * k;
+        if (S->ev_n[k] && S->ev_p[o] == i && S->ev_c[o] != S->cnt[i] && ev_fix_head(S, k)) heap_update(S, k);
+    }
 }
 
 /* scan the particles of the given cells (with their periodic wraps relative to i's cell) */
@@ -425,8 +444,8 @@ void collide_pair(Sim *S, int i, int j, double t)
     if (dist - 1.0 > S->max_gap) S->max_gap = dist - 1.0;
     for (int a = 0; a < 3; a++) n[a] = r[a] / dist;
     double vn = dot3(dv, n);
+    if (!(vn < 0.0)) { S->n_grazing++; return; }     /* not approaching: velocities unchanged */
     S->cnt[i]++; S->cnt[j]++;
-    if (!(vn < 0.0)) { S->n_grazing++; return; }
     int elastic = S->P.tc_mode == TC_PARTICLE
         ? (t - S->tlast[i] < S->P.tc || t - S->tlast[j] < S->P.tc)
         : tc_recent(S, i, j, t);
@@ -466,8 +485,8 @@ void collide_base(Sim *S, int i, int b, double t)
     if (dist - 1.0 > S->max_gap) S->max_gap = dist - 1.0;
     for (int a = 0; a < 3; a++) n[a] = r[a] / dist;
     double vn = dot3(vi, n);
+    if (!(vn < 0.0)) { S->n_grazing++; return; }     /* not approaching: velocity unchanged */
     S->cnt[i]++;
-    if (!(vn < 0.0)) { S->n_grazing++; return; }
     int32_t id = S->N + b;
     int elastic = S->P.tc_mode == TC_PARTICLE ? (t - S->tlast[i] < S->P.tc) : tc_recent(S, i, id, t);
     double ee = elastic ? 1.0 : S->P.e;
