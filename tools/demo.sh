@@ -44,4 +44,4 @@ step "validation report"
 $PY -m analysis report "$OUT/hard.h5" "$OUT/soft.h5" "$OUT/continuum.h5" -o "$OUT/report"
 
 step "done"
-echo "report: $(pwd)/$OUT/report/index.html"
+echo "report: $(realpath "$OUT/report/index.html")"

@@ -49,4 +49,4 @@ $PY -m analysis report "$OUT"/hard/hard_theta*.h5 -o "$OUT/report_theta_sweep"
 $PY -m analysis report "$OUT/hard/hard_theta14.5.h5" "$OUT"/soft/prof_k*.h5 \
   "$OUT"/continuum/*.h5 -o "$OUT/report"
 step "done"
-echo "reports: $(pwd)/$OUT/report/index.html and $(pwd)/$OUT/report_theta_sweep/index.html"
+echo "reports: $(realpath "$OUT/report/index.html") and $(realpath "$OUT/report_theta_sweep/index.html")"
