@@ -163,3 +163,37 @@ def test_append_and_truncate_roundtrip(tmp_path):
         assert not f.attrs["complete"] and f.attrs["model"] == "soft"
     with pytest.raises(ValueError):
         run_file.truncate(p, n_series=5, n_frames=2, n_contacts=2)
+
+
+def _stored_bytes(path):
+    total = 0
+
+    def visit(_name, obj):
+        nonlocal total
+        if isinstance(obj, h5py.Dataset):
+            total += obj.id.get_storage_size()
+    with h5py.File(path, "r") as f:
+        f.visititems(visit)
+    return total
+
+
+def test_appends_do_not_leak_file_space(tmp_path):
+    """Each append rewrites the last compressed chunk of every contact dataset; the file must not
+    keep the old copies (5x its data here without a persistent free-space manager)."""
+    import os
+    import run_file
+    p = str(tmp_path / "r.h5")
+    n_flow = 200
+    rng = np.random.default_rng(3)
+    run_file.create(p, {"k": 1.0}, np.zeros((4, 3)), n_flow=n_flow)
+    for f in range(60):
+        run_file.append_series(p, 0.5 * f, 1.0, 150)
+        nc = 150
+        contacts = {"i": rng.integers(0, n_flow, nc), "j": rng.integers(0, n_flow, nc),
+                    "base": rng.random(nc) < 0.1, "branch": rng.random((nc, 3)),
+                    "force": rng.random((nc, 3)), "overlap": rng.random(nc),
+                    "vn": rng.random(nc), "meff": np.full(nc, 0.5)}
+        run_file.append_frame(p, 0.1 * f, rng.random((n_flow, 3)), rng.random((n_flow, 3)),
+                              rng.random((n_flow, 3)), contacts)
+    # measured: 1.4x with the persistent free-space manager, 5.2x without it
+    assert os.path.getsize(p) < 2.0 * _stored_bytes(p)

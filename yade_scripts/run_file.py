@@ -33,8 +33,12 @@ def _attr(v: object) -> object:
 
 
 def create(path: str, attrs: Mapping[str, object], base_pos: np.ndarray, n_flow: int) -> None:
-    """New file with all groups and empty extendible datasets; `complete` false."""
-    with _open(path, "w") as f:
+    """New file with all groups and empty extendible datasets; `complete` false.
+
+    The free-space manager persists across open/close: every append rewrites the last, partly
+    filled compressed chunk of each contact dataset, and without it the old copies leak (a
+    972-sphere run file was 2.3 times its stored data)."""
+    with h5py.File(path, "w", locking=False, fs_strategy="fsm", fs_persist=True) as f:
         for k, v in attrs.items():
             f.attrs[k] = _attr(v)
         f.attrs["schema_version"] = np.int64(SCHEMA_VERSION)
