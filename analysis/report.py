@@ -228,8 +228,8 @@ def section_profiles(particles: Sequence[Profile], continua: Sequence[Profile], 
         if q == "Gamma" and any(p.model == "soft" for p in have):
             s.para("Soft Γ is Eq. 34, γ m_eff c_n² (data-format §3). Where YADE clips the normal force at zero "
                    "(separating contacts with kα < γ m_eff v_n) the power actually dissipated is v_n (kα − |F|), "
-                   "smaller than Eq. 34; on the short k = 2e5 and 2e6 test chutes this made Eq. 34 1.8 % larger "
-                   "than the exact sum.")
+                   "smaller than Eq. 34, so Eq. 34 slightly overestimates the dissipation (a measurement on a short "
+                   "test chute is in analysis/README.md; it is not recomputed from these files).")
         secs.append(s)
     return secs
 
