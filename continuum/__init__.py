@@ -8,6 +8,7 @@ pressure_grid the solver's grid in the pressure coordinate
 wall_bc       base conditions: measured, Johnson-Jackson 1987
 newton        damped Newton with a banded finite-difference Jacobian
 solver        FiPy finite-volume discretisation of Eqs. 36-38 and the steady solve
+continuation  continuation in theta / hold-up, the other branch, the Picard drift measured
 profile_io    profile files (docs/data-format.md §3)
 cli, plot     `python -m continuum solve`, and its PNG
 bench         `python -m continuum.bench`

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 from pathlib import Path
 
 from .closures import CLOSURES, NU_RANDOM_CLOSE, ClosureDomainError, get_closure
 from .profile_io import ProfileFileError, read_particle_base, solution_attrs, write_solution
-from .solver import NoSteadySolution, ChuteProblem, solve_chute
+from .continuation import continue_natural, other_branch, reach_theta, solve_branch
+from .solver import DENSE_BRANCH_NU, ChuteProblem, ChuteSolution, NoSteadySolution, solve_chute
 from .wall_bc import BaseConditionError, JohnsonJackson1987, MeasuredBase
 
 UNITS = ("Units: m = d = g = 1 (lengths in particle diameters d, velocities in sqrt(g d), "
@@ -52,11 +54,29 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--e-wall", type=float, help="johnson-jackson: particle-wall restitution, "
                    "default = --e")
     s.add_argument("--cells", type=int, default=400, help="finite-volume cells, default 400")
-    s.add_argument("--branch", choices=("dense", "dilute"), default="dense",
-                   help="initial guess: dense (uniform core at the bulk balance density) or dilute "
-                        "(hot layer); the branch found is reported in the output")
-    s.add_argument("--initial", metavar="SOL.h5", help="continuation: start from an earlier "
-                   "continuum solution (its T(P)) instead of --branch's guess")
+    s.add_argument("--branch", choices=("dense", "dilute", "other"), default="dense",
+                   help="which steady solution to look for. The label is defined by the densest "
+                        "point: dense if max nu >= 0.3, else dilute. dense/dilute: Newton from that "
+                        "branch's guess (a uniform core at the bulk balance density, or a hot layer) "
+                        "and, if that fails or finds the other label, pseudo-arclength continuation "
+                        "in theta from a seed of the requested label (dense seeds at smaller theta, "
+                        "dilute at larger). other: a second solution at the same theta, hold-up, "
+                        "on the solution curve through the one found first (or through --initial / "
+                        "--continue-from), by pseudo-arclength continuation in theta around its "
+                        "folds; fails, writing nothing, when the curve has no fold that comes back. "
+                        "Default dense; the label found is printed and stored as attribute branch")
+    s.add_argument("--initial", metavar="SOL.h5", help="start Newton from an earlier continuum "
+                   "solution's T(P) (at the same theta and hold-up) instead of --branch's guess")
+    s.add_argument("--continue-from", metavar="SOL.h5", help="continuation: start from a "
+                   "converged continuum solution file, re-converge it at its own theta (degrees) and "
+                   "hold-up (d^-2) with the present closure, base and cells, then follow the "
+                   "solution curve in theta (pseudo-arclength, so folds are passed) and in the "
+                   "hold-up (natural-parameter steps of at most --holdup-step, halved on failure, "
+                   "stopping with an error at a fold) to --theta / --holdup (default: the file's). "
+                   "The label may change along the curve; the one found is reported. With "
+                   "--initial or --continue-from, --branch dense/dilute is not used (other is)")
+    s.add_argument("--holdup-step", type=float, default=1.0, help="with --continue-from: largest "
+                   "hold-up step (d^-2), default 1")
     s.add_argument("--tol", type=float, default=1e-10, help="Newton tolerance on the scaled "
                    "residual max|energy imbalance| / max(shear work + dissipation); default 1e-10")
     s.add_argument("-o", "--output", required=True, help="output profile file (.h5)")
@@ -76,9 +96,53 @@ def _read_initial(path: str) -> tuple:
         return g["P"][()], g["T"][()]
 
 
+def _read_continuum_attrs(path: str) -> dict[str, float]:
+    import h5py
+    with h5py.File(path, "r") as f:
+        if f.attrs.get("model") != "continuum":
+            raise ProfileFileError(f"{path}: not a continuum solution (model = "
+                                   f"{f.attrs.get('model')!r})")
+        return {k: float(f.attrs[k]) for k in ("theta_deg", "holdup", "e")}
+
+
+def _find_solution(args: argparse.Namespace, problem: ChuteProblem,
+                   source: dict | None) -> ChuteSolution:
+    """The solution the options ask for (raises NoSteadySolution)."""
+    if source is not None:
+        start_pb = dataclasses.replace(problem, theta_deg=source["theta_deg"], holdup=source["holdup"])
+        sol = solve_chute(start_pb, initial=_read_initial(args.continue_from), tol=args.tol)
+        if problem.theta_deg != start_pb.theta_deg:
+            sol = reach_theta(dataclasses.replace(start_pb, theta_deg=problem.theta_deg), start_pb,
+                              sol, tol=args.tol)[0]
+        if problem.holdup != start_pb.holdup:
+            mid = dataclasses.replace(start_pb, theta_deg=problem.theta_deg)
+            sol = continue_natural(mid, sol, problem.holdup, parameter="holdup",
+                                   step=args.holdup_step, tol=args.tol)[0]
+        sol.meta["found_by"] = f"continuation from {args.continue_from}"
+    elif args.initial:
+        sol = solve_chute(problem, initial=_read_initial(args.initial), tol=args.tol)
+        sol.meta["found_by"] = f"Newton from {args.initial}"
+    elif args.branch in ("dense", "dilute"):
+        return solve_branch(problem, args.branch, tol=args.tol)
+    else:
+        sol = solve_chute(problem, branch="dense", tol=args.tol)
+    if args.branch == "other":
+        first = sol
+        sol = other_branch(problem, first, tol=args.tol)[0]
+        sol.meta["found_by"] = (f"other solution on the curve through the {first.branch} one "
+                                f"(max nu {float(first.nu.max()):.4f})")
+    return sol
+
+
 def run_solve(args: argparse.Namespace) -> int:
     theta, e, holdup = args.theta, args.e, args.holdup
     slip, T_b, q_b = args.base_slip, args.base_T, args.base_q
+    source = None
+    if args.continue_from:
+        source = _read_continuum_attrs(args.continue_from)
+        theta = source["theta_deg"] if theta is None else theta
+        e = source["e"] if e is None else e
+        holdup = source["holdup"] if holdup is None else holdup
     if args.from_profile:
         pbase = read_particle_base(args.from_profile)
         theta = pbase.theta_deg if theta is None else theta
@@ -109,9 +173,8 @@ def run_solve(args: argparse.Namespace) -> int:
     if not out.parent.is_dir() if str(out.parent) else False:
         return _fail(f"output directory {out.parent} does not exist")
     problem = ChuteProblem(theta, holdup, closure, base, n_cells=args.cells)
-    initial = _read_initial(args.initial) if args.initial else None
     try:
-        sol = solve_chute(problem, branch=args.branch, initial=initial, tol=args.tol)
+        sol = _find_solution(args, problem, source)
     except NoSteadySolution as exc:
         return _fail(f"theta = {theta} deg, hold-up {holdup}, {args.closure}: {exc}")
     if sol.nu.max() > NU_RANDOM_CLOSE:
@@ -121,6 +184,8 @@ def run_solve(args: argparse.Namespace) -> int:
     if args.plot:
         from .plot import plot_solution
         plot_solution(sol, args.plot, f"{args.closure}, theta = {theta} deg, e = {e}, N_A = {holdup}")
+    print(f"{out}: {sol.branch} branch (max nu {sol.nu.max():.4f}; dense means max nu >= "
+          f"{DENSE_BRANCH_NU}), found by {sol.meta.get('found_by', 'Newton')}")
     print(f"{out}: {sol.branch} branch, residual {sol.residual:.2e} after {sol.iterations} Newton "
           f"steps, surface height {sol.surface_height:.3f}, max nu {sol.nu.max():.4f}, "
           f"slip {sol.slip:.4f}, T_base {sol.T_base:.4f}, q_base {sol.q_base:.4f}")

@@ -18,8 +18,14 @@ extra unknown, the wall flux uses the second-order one-sided derivative through 
 P_{N-2}) so the scheme is second order up to the wall; the last equation is the base condition
 (u_b = ln T_b, q_y = q_b, or the Johnson-Jackson wall law).
 
-Newton on the residual with a banded finite-difference Jacobian (`newton`); Picard sweeps are
-not used because they drift from the dense to the hot dilute branch.
+Newton on the residual with a banded finite-difference Jacobian (`newton`). Picard sweeps are not
+used: measured by `continuation.picard_drift` (JJ base, theta = 14.5-15.5 deg, N_A = 9.72), a
+Picard iteration that lags the whole net source has the Newton solution as an UNSTABLE fixed point
+(deviations grow about 1.2-1.4 times per sweep, to a hotter or a colder layer), while one that
+lags only the shear heating and treats the dissipation implicitly contracts back to it.
+
+Branches: `branch_label` calls a solution "dense" when its densest point has nu >= 0.3, else
+"dilute"; `continuation` reaches the other branch (pseudo-arclength in theta) where one exists.
 
 Output heights: y = 1 + int_P^{P_b} dP'/(n cos(theta)), i.e. the continuum's wall is the plane
 y = 1 of the tops of the base spheres (centres at y = 0.5), in the particle models' coordinates;
@@ -238,31 +244,63 @@ def solve_chute(problem: ChuteProblem, branch: str = "dense",
     """
     disc = ChuteDiscretisation(problem, extra_source, top_flux)
     if initial is not None:
-        P0, T0 = (np.asarray(a, dtype=float) for a in initial)
-        order = np.argsort(P0)
-        lnT = np.interp(np.log(disc.P), np.log(P0[order]), np.log(T0[order]))
-        lnTb = float(np.interp(math.log(problem.p_base), np.log(P0[order]), np.log(T0[order])))
-        base = problem.base
-        if isinstance(base, MeasuredBase) and base.kind == "temperature":
-            lnTb = math.log(base.T)
+        u0 = state_from_profile(problem, *initial, P_cells=disc.P)
     else:
         lnT, lnTb = initial_guess(problem, disc.P, branch)
-    u0 = np.concatenate([lnT, [lnTb]])
+        u0 = np.concatenate([lnT, [lnTb]])
     try:
-        f0 = disc.cell_fields(u0)
+        scale = set_scales(disc, u0)
     except ValueError as exc:
         raise NoSteadySolution(f"initial guess outside the closure's domain ({exc})", np.inf) from None
-    scale = float(np.max(disc.heating(f0) + f0["Gamma"]))
-    disc.scale_hint = scale
-    disc.flux_scale = max(abs(problem.p_base * disc.tan * 1.0), 1e-12)
     res = newton(disc.residual, u0, lower=2, upper=2, scale=scale, tol=tol, max_iter=max_iter)
     if not res.converged:
         raise NoSteadySolution(f"no steady solution found ({res.message}; final scaled residual "
                                f"{res.residual:.3e})", res.residual)
-    return _assemble(disc, res.u, res.residual, res.iterations)
+    return assemble_solution(disc, res.u, res.residual, res.iterations)
 
 
-def _assemble(disc: ChuteDiscretisation, u: Array, residual: float, iterations: int) -> ChuteSolution:
+def state_from_profile(problem: ChuteProblem, P: Array, T: Array,
+                       P_cells: Array | None = None, p_base_of_profile: float | None = None) -> Array:
+    """The unknowns [ln T_i, ln T_b] on `problem`'s grid from a profile T(P), interpolated in ln T
+    against ln P. With `p_base_of_profile` (the base pressure of an earlier solution at another
+    theta or hold-up) the profile is first rescaled to problem's base pressure, i.e. it is carried
+    over as a function of P/P_b."""
+    P0, T0 = np.asarray(P, dtype=float), np.asarray(T, dtype=float)
+    if p_base_of_profile is not None:
+        P0 = P0 * (problem.p_base / p_base_of_profile)
+    if P_cells is None:
+        P_cells = ChuteDiscretisation(problem).P
+    order = np.argsort(P0)
+    lnT = np.interp(np.log(P_cells), np.log(P0[order]), np.log(T0[order]))
+    lnTb = float(np.interp(math.log(problem.p_base), np.log(P0[order]), np.log(T0[order])))
+    base = problem.base
+    if isinstance(base, MeasuredBase) and base.kind == "temperature":
+        lnTb = math.log(base.T)
+    return np.concatenate([lnT, [lnTb]])
+
+
+def set_scales(disc: ChuteDiscretisation, u: Array) -> float:
+    """Set the wall row's scales of `disc` and return the residual scale max(shear work +
+    dissipation) at state u (raises ValueError when u is outside the closure's domain)."""
+    f0 = disc.cell_fields(u)
+    scale = float(np.max(disc.heating(f0) + f0["Gamma"]))
+    disc.scale_hint = scale
+    disc.flux_scale = max(abs(disc.pb.p_base * disc.tan * 1.0), 1e-12)
+    return scale
+
+
+def make_discretisation(problem: ChuteProblem, u: Array) -> tuple[ChuteDiscretisation, float]:
+    """The discretisation of `problem` with its scales set at state u, and the residual scale."""
+    disc = ChuteDiscretisation(problem)
+    return disc, set_scales(disc, u)
+
+
+def branch_label(nu: Array) -> str:
+    """The branch criterion: "dense" when max nu >= DENSE_BRANCH_NU (0.3), else "dilute"."""
+    return "dense" if float(np.max(nu)) >= DENSE_BRANCH_NU else "dilute"
+
+
+def assemble_solution(disc: ChuteDiscretisation, u: Array, residual: float, iterations: int) -> ChuteSolution:
     pb = disc.pb
     f = disc.cell_fields(u)
     flux = disc.face_fluxes(f)
@@ -285,7 +323,7 @@ def _assemble(disc: ChuteDiscretisation, u: Array, residual: float, iterations: 
     vx = slip + _integrate_from_wall(w, jac * P * disc.tan / (mu * n * disc.cos))
     if not (np.all(np.isfinite(y)) and np.all(np.isfinite(vx)) and np.all(np.isfinite(T))):
         raise NoSteadySolution("solution has non-finite values", residual)
-    branch = "dense" if float(np.max(nu)) >= DENSE_BRANCH_NU else "dilute"
+    branch = branch_label(nu)
     return ChuteSolution(
         y=y, P=P, T=T, nu=nu, n=n, vx=vx, tau_xy=-P * disc.tan, q_y=q_y, Gamma=Gamma, mu=mu,
         kappa=kappa, residual=residual, iterations=iterations, branch=branch,
