@@ -13,6 +13,16 @@
 #define ED_INF ((double)INFINITY)
 #define ED_KEV 4           /* collisions remembered per particle */
 #define ED_RING 8          /* recent partners remembered per particle (tc-mode pair) */
+#ifndef ED_NL_SHELL
+#define ED_NL_SHELL 0.35   /* box: neighbour-list shell delta (lists hold pairs within 1 + delta) */
+#endif
+#ifndef ED_NL_MIN_NU
+#define ED_NL_MIN_NU 0.35  /* box: neighbour lists from this packing fraction up, cell exits below */
+#endif
+#ifndef ED_NLMAX
+#define ED_NLMAX 96        /* list capacity: listed k are within 1 + 2 delta (+1e-9) now, so their
+                              disjoint radius-1/2 balls fit in radius 2.2: at most 84 for delta 0.35 */
+#endif
 
 enum { GEO_CHUTE = 0, GEO_BOX = 1 };
 enum { TC_PARTICLE = 0, TC_PAIR = 1 };
@@ -93,12 +103,27 @@ typedef struct Sim {
     double t;                  /* current time */
     /* particles */
     double *x, *v, *t0;        /* state at t0 (x unwrapped within epoch) */
+    double *pk;                /* copy of (x, v, t0) packed 8 doubles per particle, read by the pair
+                                  scans (one cache line each); kept in step by advance, the
+                                  collision rules and sim_rebuild */
     int32_t *U;                /* unwrapped cell coordinates [3N] */
     int32_t *cell, *head, *next, *prev;
     int32_t *nbr;              /* 27 neighbour cells per cell (-1 padded) */
     int8_t *nbw;               /* their periodic wraps (-1, 0, 1) per axis */
     int32_t *img;              /* periodic image of each sphere's cell: floor(U / nc) [3N] */
     double *yoff;              /* box: accumulated y image offset (unwrapped y = x[1] + yoff) */
+    /* box: per-sphere neighbour lists.  Sphere i is listed with every k whose list-build
+     * positions xb are within 1 + delta (nearest image, integer offsets stored); the cells hold
+     * the build positions (width >= 1 + delta) and are used only to build lists.  A sphere's
+     * "cell exit" (tcross) is then the time it leaves the ball of radius delta/2 around xb,
+     * where its list is rebuilt: two spheres not listed cannot touch before one of them leaves. */
+    int nl_on;
+    double nl_r2, nl_h2;       /* (1 + delta)^2 (with a margin), (delta/2)^2 */
+    double *xb;                /* [3N] */
+    double *xc;                /* [4N]: xb - img * L (into the primary box), for the list scans */
+    int32_t *nl;               /* [N][ED_NLMAX][4]: partner, image offsets (shift = n * L) */
+    int32_t *nl_n;             /* [N] */
+    uint32_t *nl_mark, nl_stamp;   /* marks i's old neighbours while its list is rebuilt */
     /* events */
     /* per particle: its ED_KEV earliest known collisions, sorted (partner >= 0 flowing, < 0 base
      * -1-b), with the partner's collision counter at prediction; events at or after hor[i] are

@@ -60,6 +60,12 @@ void sim_vel(const Sim *S, int i, double t, double out[3])
     double dt = t - S->t0[i];
     for (int a = 0; a < 3; a++) out[a] = S->v[3*i+a] + S->g[a] * dt;
 }
+static inline void pk_sync(Sim *S, int i)
+{
+    double *q = S->pk + 8 * (size_t)i;
+    for (int a = 0; a < 3; a++) { q[a] = S->x[3*i+a]; q[3+a] = S->v[3*i+a]; }
+    q[6] = S->t0[i];
+}
 static void advance(Sim *S, int i, double t)
 {
     double dt = t - S->t0[i];
@@ -68,6 +74,7 @@ static void advance(Sim *S, int i, double t)
         S->v[3*i+a] += S->g[a] * dt;
     }
     S->t0[i] = t;
+    pk_sync(S, i);
 }
 
 double shift_of(double dx, double L) { return round(dx / L) * L; }
@@ -194,8 +201,10 @@ static void cell_coord_init(Sim *S, int i)
     }
 }
 
+static void nl_leave(Sim *S, int i);
 static void compute_cross(Sim *S, int i)
 {
+    if (S->nl_on) { nl_leave(S, i); return; }
     double tnow = S->t - S->t0[i];
     double best = ED_INF;
     int ba = 0, bd = 0;
@@ -280,26 +289,88 @@ static inline void steal(Sim *S, int i, int k, double t)
 /* Pair times of i with the candidates k (gathered from the cells first), then the few that
  * collide are offered to both partners. */
 #define CAND_MAX 256
-static void scan_cands(Sim *S, int i, const int32_t *cand, const int8_t *cw, int n)
+/* pair_tau(r, c) as a select instead of branches (same operations, same result, bit for bit):
+ * INF if not approaching or missing, tr if overlapped and approaching, else tr + tau */
+static inline double pair_sel(double tr, const double r[3], const double c[3])
 {
-    double tt[CAND_MAX];
-    const int32_t *mi = S->img + 3*i;
-    const double L0 = S->L[0], L1 = S->L[1], L2 = S->L[2];
-    for (int m = 0; m < n; m++) {
-        const int32_t *mk = S->img + 3*cand[m];
-        /* image of k next to i */
-        double sh[3] = { (mi[0] - mk[0] + cw[3*m]) * L0, (mi[1] - mk[1] + cw[3*m+1]) * L1,
-                         (mi[2] - mk[2] + cw[3*m+2]) * L2 };
-        tt[m] = pair_time_inl(S, i, cand[m], sh);
-    }
+    double b = r[0] * c[0] + r[1] * c[1] + r[2] * c[2];
+    double cc = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] - 1.0;
+    double a = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+    double disc = b * b - a * cc;
+    double sq = sqrt(disc > 0.0 ? disc : 0.0);
+    double hit = tr + cc / (-b + sq);
+    double res = disc > 0.0 ? hit : ED_INF;
+    res = cc <= 0.0 ? tr : res;
+    return b < 0.0 ? res : ED_INF;
+}
+/* offer the pair times tt of i with cand to both partners */
+static inline void offer(Sim *S, int i, const int32_t *cand, const double *tt, int n)
+{
+    const uint32_t ci = S->cnt[i];
     for (int m = 0; m < n; m++) {
         int k = cand[m];
         if (tt[m] != ED_INF) steal(S, i, k, tt[m]);
         /* k's earliest collision was with i before i's velocity changed: drop it now rather than
          * when it reaches the top of the heap */
         size_t o = (size_t)ED_KEV * k;
-        if (S->ev_n[k] && S->ev_p[o] == i && S->ev_c[o] != S->cnt[i] && ev_fix_head(S, k)) heap_update(S, k);
+        if (S->ev_p[o] == i && S->ev_n[k] && S->ev_c[o] != ci && ev_fix_head(S, k)) heap_update(S, k);
     }
+}
+static void scan_cands(Sim *S, int i, const int32_t *cand, const int8_t *cw, int n)
+{
+    double tt[CAND_MAX];
+    const int32_t *mi = S->img + 3*i, *IMG = S->img;
+    const double L0 = S->L[0], L1 = S->L[1], L2 = S->L[2];
+    const double *PK = S->pk;
+    const double *xi = PK + 8*(size_t)i, *vi = xi + 3, ti = xi[6];
+    if (S->gravity) {
+        const double g[3] = { S->g[0], S->g[1], S->g[2] };
+        for (int m = 0; m < n; m++) {
+            int k = cand[m];
+            const int32_t *mk = IMG + 3*k;
+            const double *xk = PK + 8*(size_t)k, *vk = xk + 3;
+            double sh[3] = { (mi[0] - mk[0] + cw[3*m]) * L0, (mi[1] - mk[1] + cw[3*m+1]) * L1,
+                             (mi[2] - mk[2] + cw[3*m+2]) * L2 };
+            /* pair_time_inl with the zero lag dropped (x + (v + g 0/2) 0 == x exactly) */
+            double tk = xk[6], tr, r[3], c[3];
+            if (ti >= tk) {
+                double dk = ti - tk;
+                tr = ti;
+                for (int a = 0; a < 3; a++) {
+                    r[a] = xi[a] - (xk[a] + (vk[a] + 0.5 * g[a] * dk) * dk) - sh[a];
+                    c[a] = vi[a] - (vk[a] + g[a] * dk);
+                }
+            } else {
+                double di = tk - ti;
+                tr = tk;
+                for (int a = 0; a < 3; a++) {
+                    r[a] = (xi[a] + (vi[a] + 0.5 * g[a] * di) * di) - xk[a] - sh[a];
+                    c[a] = (vi[a] + g[a] * di) - vk[a];
+                }
+            }
+            tt[m] = pair_sel(tr, r, c);
+        }
+    } else {
+        for (int m = 0; m < n; m++) {
+            int k = cand[m];
+            const int32_t *mk = IMG + 3*k;
+            const double *xk = PK + 8*(size_t)k, *vk = xk + 3;
+            double sh[3] = { (mi[0] - mk[0] + cw[3*m]) * L0, (mi[1] - mk[1] + cw[3*m+1]) * L1,
+                             (mi[2] - mk[2] + cw[3*m+2]) * L2 };
+            double tk = xk[6], tr, r[3], c[3];
+            if (ti >= tk) {
+                double dk = ti - tk;
+                tr = ti;
+                for (int a = 0; a < 3; a++) { r[a] = xi[a] - (xk[a] + vk[a] * dk) - sh[a]; c[a] = vi[a] - vk[a]; }
+            } else {
+                double di = tk - ti;
+                tr = tk;
+                for (int a = 0; a < 3; a++) { r[a] = (xi[a] + vi[a] * di) - xk[a] - sh[a]; c[a] = vi[a] - vk[a]; }
+            }
+            tt[m] = pair_sel(tr, r, c);
+        }
+    }
+    offer(S, i, cand, tt, n);
 }
 
 /* scan the particles of the given cells (with their periodic wraps relative to i's cell) */
@@ -344,9 +415,141 @@ static void base_scan(Sim *S, int i)
     }
 }
 
+/* ---------------- neighbour lists (box) ---------------- */
+static inline int32_t *nl_at(const Sim *S, int i) { return S->nl + (size_t)4 * ED_NLMAX * i; }
+static void nl_add(Sim *S, int i, int k, int n0, int n1, int n2)
+{
+    int m = S->nl_n[i];
+    if (m == ED_NLMAX) {     /* impossible without overlaps (see ED_NLMAX) */
+        fprintf(stderr, "edchute: error: neighbour list of particle %d overflows\n", i);
+        exit(EXIT_FAILURE_RUN);
+    }
+    int32_t *e = nl_at(S, i) + 4 * m;
+    e[0] = k; e[1] = n0; e[2] = n1; e[3] = n2;
+    S->nl_n[i] = m + 1;
+}
+static inline void nl_del(Sim *S, int k, int i)      /* remove i from k's list */
+{
+    int32_t *e = nl_at(S, k);
+    int m = S->nl_n[k];
+    for (int q = 0; q < m; q++)
+        if (e[4 * q] == i) {
+            m--;
+            for (int c = 0; c < 4; c++) e[4 * q + c] = e[4 * m + c];
+            S->nl_n[k] = m;
+            return;
+        }
+}
+/* list i against the build positions in the 27 cells around i's cell (box: all 27 present, in
+ * build_nbr's order), skipping cells entirely beyond the list range; also list i with them
+ * (both), or, at a full rebuild (!both), only pairs k > i, into both lists */
+static void nl_scan(Sim *S, int i, int both)
+{
+    const double R2 = S->nl_r2, L0 = S->L[0], L1 = S->L[1], L2 = S->L[2];
+    const int c = S->cell[i];
+    const int32_t *cells = S->nbr + (size_t)27 * c, *mi = S->img + 3*i, *IMG = S->img;
+    const int8_t *wr = S->nbw + (size_t)81 * c;
+    const double *pi = S->xb + 3*i, *XC = S->xc, *ci = S->xc + 4*(size_t)i;
+    double dd[3][3];            /* squared distance from xb_i to the neighbour slab, per axis */
+    for (int a = 0; a < 3; a++) {
+        double f = pi[a] - S->U[3*i+a] * S->w[a], lo = f, hi = S->w[a] - f;
+        lo = lo > 0.0 ? lo : 0.0; hi = hi > 0.0 ? hi : 0.0;
+        dd[a][0] = lo * lo; dd[a][1] = 0.0; dd[a][2] = hi * hi;
+    }
+    for (int q = 0; q < 27; q++) {
+        if (cells[q] < 0) break;
+        if (dd[0][q / 9] + dd[1][(q / 3) % 3] + dd[2][q % 3] >= R2) continue;
+        /* d = xb_i - xb_k - n L with n = img_i - img_k + wrap, from the primary-box copies */
+        const int w0 = wr[3*q], w1 = wr[3*q+1], w2 = wr[3*q+2];
+        const double e0 = ci[0] - w0 * L0, e1 = ci[1] - w1 * L1, e2 = ci[2] - w2 * L2;
+        for (int k = S->head[cells[q]]; k >= 0; k = S->next[k]) {
+            if (k == i || (!both && k < i)) continue;
+            const double *ck = XC + 4*(size_t)k;
+            double d0 = e0 - ck[0], d1 = e1 - ck[1], d2 = e2 - ck[2];
+            if (d0 * d0 + d1 * d1 + d2 * d2 < R2) {
+                int n0 = mi[0] - IMG[3*k] + w0, n1 = mi[1] - IMG[3*k+1] + w1, n2 = mi[2] - IMG[3*k+2] + w2;
+                nl_add(S, i, k, n0, n1, n2);
+                nl_add(S, k, i, -n0, -n1, -n2);
+            }
+        }
+    }
+}
+static inline void nl_setc(Sim *S, int i)
+{
+    for (int a = 0; a < 3; a++) S->xc[4*(size_t)i+a] = S->xb[3*i+a] - S->img[3*i+a] * S->L[a];
+}
+/* i leaves its shell: new build position (its position now), cell, and list */
+static void nl_move(Sim *S, int i)
+{
+    const int32_t *e = nl_at(S, i);
+    if (++S->nl_stamp == 0) { memset(S->nl_mark, 0, sizeof *S->nl_mark * (size_t)S->N); S->nl_stamp = 1; }
+    for (int q = 0; q < S->nl_n[i]; q++) { S->nl_mark[e[4 * q]] = S->nl_stamp; nl_del(S, e[4 * q], i); }
+    S->nl_n[i] = 0;
+    double p[3];
+    sim_pos(S, i, S->t, p);
+    for (int a = 0; a < 3; a++) {
+        int u = (int)floor(p[a] / S->w[a]);
+        S->xb[3*i+a] = p[a];
+        S->U[3*i+a] = u;
+        S->img[3*i+a] = fdiv(u, S->nc[a]);
+    }
+    nl_setc(S, i);
+    cell_remove(S, i);
+    cell_insert(S, i);
+    nl_scan(S, i, 1);
+}
+/* time i leaves the ball of radius delta/2 around xb (no gravity in the box) */
+static void nl_leave(Sim *S, int i)
+{
+    const double *x = S->x + 3*i, *v = S->v + 3*i, *b = S->xb + 3*i;
+    double d[3] = { x[0] - b[0], x[1] - b[1], x[2] - b[2] };
+    double A = dot3(v, v), B = dot3(d, v), C = dot3(d, d) - S->nl_h2, tau = ED_INF;
+    if (A > 0.0) {
+        double D = B * B - A * C;
+        double s = sqrt(D > 0.0 ? D : 0.0);
+        tau = B <= 0.0 ? (s - B) / A : -C / (B + s);
+    }
+    double t = S->t0[i] + tau;
+    S->tcross[i] = t < S->t ? S->t : t;
+    S->caxis[i] = 0; S->cdir[i] = 0;
+}
+/* pair times of i with its listed neighbours (only those not marked with the current stamp if
+ * fresh_only: after a list rebuild, the old neighbours' events are still known) */
+static void scan_nl(Sim *S, int i, int fresh_only)
+{
+    int32_t cand[ED_NLMAX];
+    double tt[ED_NLMAX];
+    const int n = S->nl_n[i];
+    const int32_t *e = nl_at(S, i);
+    const double L0 = S->L[0], L1 = S->L[1], L2 = S->L[2];
+    const double *PK = S->pk;
+    const double *xi = PK + 8*(size_t)i, *vi = xi + 3, ti = xi[6];
+    int nn = 0;
+    for (int m = 0; m < n; m++) {
+        int k = e[4*m];
+        if (fresh_only && S->nl_mark[k] == S->nl_stamp) continue;
+        const double *xk = PK + 8*(size_t)k, *vk = xk + 3;
+        double sh[3] = { e[4*m+1] * L0, e[4*m+2] * L1, e[4*m+3] * L2 };
+        double tk = xk[6], tr, r[3], c[3];
+        if (ti >= tk) {
+            double dk = ti - tk;
+            tr = ti;
+            for (int a = 0; a < 3; a++) { r[a] = xi[a] - (xk[a] + vk[a] * dk) - sh[a]; c[a] = vi[a] - vk[a]; }
+        } else {
+            double di = tk - ti;
+            tr = tk;
+            for (int a = 0; a < 3; a++) { r[a] = (xi[a] + vi[a] * di) - xk[a] - sh[a]; c[a] = vi[a] - vk[a]; }
+        }
+        cand[nn] = k;
+        tt[nn++] = pair_sel(tr, r, c);
+    }
+    offer(S, i, cand, tt, nn);
+}
+
 static void scan_full(Sim *S, int i)
 {
     ev_clear(S, i);
+    if (S->nl_on) { scan_nl(S, i, 0); return; }
     scan_cells(S, i, S->nbr + (size_t)27 * S->cell[i], S->nbw + (size_t)81 * S->cell[i], 27);
     if (S->geo == GEO_CHUTE && S->U[3*i+1] <= 1) base_scan(S, i);
 }
@@ -455,6 +658,7 @@ void collide_pair(Sim *S, int i, int j, double t)
     double dp2 = dot3(dp, dp);
     double dKi = dot3(vi, dp) + 0.5 * dp2, dKj = -dot3(vj, dp) + 0.5 * dp2;
     for (int a = 0; a < 3; a++) { vi[a] += dp[a]; vj[a] -= dp[a]; }
+    pk_sync(S, i); pk_sync(S, j);
     if (!isfinite(vi[0] + vi[1] + vi[2])) fail_nonfinite(S, i, t);
     if (!isfinite(vj[0] + vj[1] + vj[2])) fail_nonfinite(S, j, t);
     S->n_coll++; S->n_pair++; S->n_coll_interval++;
@@ -494,6 +698,7 @@ void collide_base(Sim *S, int i, int b, double t)
     for (int a = 0; a < 3; a++) dp[a] = dpm * n[a];
     double dKi = dot3(vi, dp) + 0.5 * dot3(dp, dp);
     for (int a = 0; a < 3; a++) vi[a] += dp[a];
+    pk_sync(S, i);
     if (!isfinite(vi[0] + vi[1] + vi[2])) fail_nonfinite(S, i, t);
     S->n_coll++; S->n_base++; S->n_coll_interval++;
     if (elastic) { S->n_tc++; S->n_tc_interval++; }
@@ -529,6 +734,15 @@ int sim_step(Sim *S, double tlimit)
     double t = tk > S->t ? tk : S->t;
     S->t = t;
     S->n_events++;
+    if (S->tcross[i] <= S->tcoll[i] && S->nl_on) {    /* leaves its shell */
+        nl_move(S, i);
+        S->n_cross++;
+        nl_leave(S, i);
+        scan_nl(S, i, 1);       /* i's known events stand: only its new neighbours are predicted */
+        heap_update(S, i);
+        if (S->after_event) S->after_event(S, 0, i, -1, S->after_event_ctx);
+        return 1;
+    }
     if (S->tcross[i] <= S->tcoll[i]) {
         int a = S->caxis[i], d = S->cdir[i];
         cell_remove(S, i);
@@ -568,7 +782,7 @@ void sim_rebuild(Sim *S)
     for (int i = 0; i < S->N; i++) {
         advance(S, i, S->t);
         for (int a = 0; a < 3; a++) {
-            if (!S->per[a]) continue;
+            if (!S->per[a] || S->nl_on) continue;     /* lists: images from the positions below */
             int m = fdiv(S->U[3*i+a], S->nc[a]);
             if (m != 0) {
                 S->x[3*i+a] -= m * S->L[a];
@@ -578,8 +792,33 @@ void sim_rebuild(Sim *S)
             S->img[3*i+a] = 0;
         }
     }
+    if (S->nl_on) {
+        /* images into [0, L) from the positions (idempotent, so a resumed run rebuilds exactly
+         * as the uninterrupted one did), cells and lists from the synchronised positions */
+        for (int i = 0; i < S->N; i++)
+            for (int a = 0; a < 3; a++) {
+                double *xa = S->x + 3*i + a;
+                for (int it = 0; it < 4 && !(*xa >= 0.0 && *xa < S->L[a]); it++) {
+                    double m = floor(*xa / S->L[a]);
+                    if (m == 0.0) m = *xa < 0.0 ? -1.0 : 1.0;
+                    *xa -= m * S->L[a];
+                    if (a == 1) S->yoff[i] += m * S->L[a];
+                }
+                int u = (int)floor(*xa / S->w[a]);
+                if (u < 0) u = 0;
+                if (u > S->nc[a] - 1) u = S->nc[a] - 1;
+                S->U[3*i+a] = u;
+                S->img[3*i+a] = 0;
+                S->xb[3*i+a] = *xa;
+            }
+    }
+    for (int i = 0; i < S->N; i++) pk_sync(S, i);
     for (int c = 0; c < S->ncell; c++) S->head[c] = -1;
     for (int i = S->N - 1; i >= 0; i--) cell_insert(S, i);
+    if (S->nl_on) {
+        for (int i = 0; i < S->N; i++) { S->nl_n[i] = 0; nl_setc(S, i); }
+        for (int i = 0; i < S->N; i++) nl_scan(S, i, 0);
+    }
     S->heap_live = 0;
     for (int i = 0; i < S->N; i++) {
         ev_clear(S, i);
@@ -648,6 +887,16 @@ int sim_init(Sim *S, const Params *P, char *err, size_t errlen)
         if (nc < 4) { snprintf(err, errlen, "--n %d at --nu %g gives a box of side %.3f < 4", P->n, P->nu, Lb); return -1; }
         for (int a = 0; a < 3; a++) { S->per[a] = 1; S->nc[a] = nc; S->w[a] = Lb / nc; S->L[a] = S->w[a] * nc; }
         S->g[0] = S->g[1] = S->g[2] = 0.0; S->gravity = 0;
+        /* neighbour lists: cells of width >= 1 + delta (with a margin), at least 3 per axis;
+         * below nu = 0.35 the shell is left so often that cell exits are cheaper */
+        double rl = 1.0 + ED_NL_SHELL + 1e-9;
+        int ncl = (int)floor(Lb / (rl + 1e-6));
+        if (ncl >= 3 && P->nu >= ED_NL_MIN_NU) {
+            S->nl_on = 1;
+            S->nl_r2 = rl * rl;
+            S->nl_h2 = 0.25 * ED_NL_SHELL * ED_NL_SHELL;
+            for (int a = 0; a < 3; a++) { S->nc[a] = ncl; S->w[a] = S->L[a] / ncl; }   /* L as without lists */
+        }
     }
     S->ncell = S->nc[0] * S->nc[1] * S->nc[2];
     int N = S->N;
@@ -658,6 +907,10 @@ int sim_init(Sim *S, const Params *P, char *err, size_t errlen)
     ALLOC(S->caxis, N); ALLOC(S->cdir, N); ALLOC(S->heap, N); ALLOC(S->hpos, N); ALLOC(S->key, N); ALLOC(S->hkey, N);
     ALLOC(S->tlast, N); ALLOC(S->ring_p, (size_t)ED_RING * N); ALLOC(S->ring_t, (size_t)ED_RING * N);
     ALLOC(S->ring_h, N);
+    S->pk = aligned_alloc(64, (size_t)64 * (N > 0 ? N : 1));
+    if (!S->pk) goto oom;
+    memset(S->pk, 0, (size_t)64 * (N > 0 ? N : 1));
+    if (S->nl_on) { ALLOC(S->xb, 3*N); ALLOC(S->nl, (size_t)4 * ED_NLMAX * N); ALLOC(S->nl_n, N); ALLOC(S->nl_mark, N); ALLOC(S->xc, 4*N); }
     for (int i = 0; i < N; i++) S->tlast[i] = -ED_INF;
     for (size_t k = 0; k < (size_t)ED_RING * N; k++) { S->ring_p[k] = NONE; S->ring_t[k] = -ED_INF; }
     if (S->geo == GEO_CHUTE) {
@@ -724,7 +977,7 @@ void sim_free(Sim *S)
     free(S->x); free(S->v); free(S->t0); free(S->U); free(S->cell); free(S->head); free(S->nbr); free(S->nbw); free(S->img); free(S->next);
     free(S->prev); free(S->yoff); free(S->tcoll); free(S->tcross); free(S->hor); free(S->ev_t); free(S->ev_p); free(S->ev_c); free(S->ev_n);
     free(S->cnt); free(S->caxis); free(S->cdir); free(S->heap); free(S->hpos); free(S->key); free(S->hkey);
-    free(S->tlast); free(S->ring_p); free(S->ring_t); free(S->ring_h);
+    free(S->tlast); free(S->ring_p); free(S->ring_t); free(S->ring_h); free(S->xb); free(S->nl); free(S->nl_n); free(S->nl_mark); free(S->xc); free(S->pk);
     meas_free(&S->M);
     memset(S, 0, sizeof *S);
 }
