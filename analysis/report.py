@@ -462,13 +462,25 @@ def runs_table(profiles: Sequence[Profile]) -> str:
     return s.html()
 
 
+def distinct_labels(profiles: list[Profile]) -> list[Profile]:
+    """Inputs that share a legend label (e.g. hard runs at several θ) get θ, then the file name,
+    appended, so every figure and table row says which run it is."""
+    for extra in (lambda p: f" θ={float(p.attrs.get('theta_deg', float('nan'))):g}°",
+                  lambda p: f" ({os.path.basename(p.path)})"):
+        labels = [p.label for p in profiles]
+        for p in profiles:
+            if labels.count(p.label) > 1:
+                p.label_override = p.label + extra(p)
+    return profiles
+
+
 def build_report(paths: Sequence[str], out_dir: str, msd_window: tuple[float, float] = (1.0, 5.0),
                  tol: float = 0.1) -> list[str]:
     """Read the profile files and write out_dir/index.html + PNGs; returns the figure ids written
     or noted. The directory is replaced only once everything has been written."""
     from .schema import read_profile
 
-    profiles = [read_profile(p) for p in paths]
+    profiles = distinct_labels([read_profile(p) for p in paths])
     boxes = [p for p in profiles if p.attrs.get("geometry") == "box"]
     profiles = [p for p in profiles if p.attrs.get("geometry") != "box"]
     particles = [p for p in profiles if p.model in ("hard", "soft")]

@@ -151,6 +151,7 @@ class Profile:
     groups: dict[str, ProfileGroup]
     timeseries: dict[str, np.ndarray] = field(default_factory=dict)
     diffusion: dict[str, np.ndarray] = field(default_factory=dict)
+    label_override: str | None = None
 
     @property
     def model(self) -> str:
@@ -158,7 +159,10 @@ class Profile:
 
     @property
     def label(self) -> str:
-        """Short name for legends: model, k for soft runs, closure for the continuum."""
+        """Short name for legends: model, k for soft runs, closure for the continuum (or the
+        name a report gave it to tell apart inputs that would otherwise share one)."""
+        if self.label_override:
+            return self.label_override
         a = self.attrs
         if self.model == "soft":
             return f"soft k={a.get('k', float('nan')):.3g}"

@@ -65,3 +65,17 @@ def test_report_replaces_old_directory_only_when_done(fixtures, tmp_path):
     build_report([str(fixtures[2])], str(out), (0.2, 1.0))
     assert not (out / "stale.png").exists() and (out / "index.html").exists()
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+def test_inputs_sharing_a_label_are_told_apart():
+    from analysis.report import distinct_labels
+    from analysis.schema import Profile
+
+    def hard(theta, path):
+        return Profile(path=path, attrs={"model": "hard", "theta_deg": theta}, groups={})
+    ps = distinct_labels([hard(14.0, "/r/a.h5"), hard(14.5, "/r/b.h5"), hard(14.5, "/r/c.h5"),
+                          Profile(path="/r/s.h5", attrs={"model": "soft", "k": 2e5}, groups={})])
+    labels = [p.label for p in ps]
+    assert len(set(labels)) == 4
+    assert labels[0] == "hard θ=14°" and labels[1] == "hard θ=14.5° (b.h5)"
+    assert labels[3] == "soft k=2e+05"
