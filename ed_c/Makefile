@@ -3,8 +3,8 @@ CC      ?= gcc
 CFLAGS  := -std=c11 -O2 -Wall -Wextra -Werror -fno-math-errno
 H5FLAGS := $(shell pkg-config --cflags --libs hdf5 2>/dev/null || echo -I/usr/include/hdf5/serial -L/usr/lib/x86_64-linux-gnu/hdf5/serial -lhdf5)
 B       := build
-CORE    := roots.c sim.c meas.c
-HDR     := ed.h run.h
+CORE    := roots.c rng.c calendar.c cells.c collide.c sim.c meas.c
+HDR     := ed.h roots.h rng.h meas.h sim.h calendar.h cells.h collide.h run.h
 
 .PHONY: all test bench clean
 all: edchute

@@ -1,7 +1,7 @@
 /* Measurement: streaming sums per sample, contact sums per collision, profiles per block
  * (docs/data-format.md section 3).  Only fine strips (dy = 0.1) are accumulated; a coarse strip
  * (dy = 1) is the exact union of ten fine ones, so its sums are the sums of theirs. */
-#include "ed.h"
+#include "sim.h"
 #include <stdlib.h>
 #include <string.h>
 

@@ -1,6 +1,6 @@
 /* Event-time kernels: pair quadratic, particle-base quartic (Eq. 4), cell-exit parabola.
  * All are pure functions of their arguments. */
-#include "ed.h"
+#include "roots.h"
 #include <float.h>
 
 static inline double dot3(const double a[3], const double b[3])

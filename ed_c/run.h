@@ -1,6 +1,6 @@
 #ifndef RUN_H
 #define RUN_H
-#include "ed.h"
+#include "sim.h"
 
 typedef struct Run {
     Sim S;

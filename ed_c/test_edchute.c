@@ -1,6 +1,8 @@
 #define _POSIX_C_SOURCE 200809L
 /* C unit tests of edchute's core (run by `make test`; `--quick` for the sanitizer build). */
-#include "ed.h"
+#include "sim.h"
+#include "cells.h"
+#include "collide.h"
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>

@@ -1,0 +1,92 @@
+/* Event calendar (calendar.c): one heap entry per particle, keyed by the earlier of its next
+ * cell exit (tcross) and its earliest known collision (tcoll); per particle, its ED_KEV earliest
+ * known collisions, sorted, with the partner's collision counter at prediction (stale entries
+ * are detected by comparing counters) and a horizon hor[i] beyond which nothing is known. */
+#ifndef CALENDAR_H
+#define CALENDAR_H
+#include "sim.h"
+
+void heap_up(Sim *S, int pos);
+void heap_down(Sim *S, int pos);
+void heap_build(Sim *S);     /* heap of all particles from key[] */
+
+/* ---------------- heap ---------------- */
+/* re-key i after tcoll[i] or tcross[i] changed */
+static inline void heap_update(Sim *S, int i)
+{
+    double k = S->tcoll[i] < S->tcross[i] ? S->tcoll[i] : S->tcross[i];
+    double old = S->key[i];
+    S->key[i] = k;
+    if (!S->heap_live) return;
+    if (k < old) heap_up(S, S->hpos[i]); else if (k > old) heap_down(S, S->hpos[i]);
+}
+
+/* ---------------- known collisions per particle ---------------- */
+/* insert (t, p, c) into i's sorted list; returns 1 if it became the head */
+static inline int ev_insert(Sim *S, int i, double t, int32_t p, uint32_t c)
+{
+    if (!(t < S->hor[i])) return 0;
+    size_t o = (size_t)ED_KEV * i;
+    double *et = S->ev_t + o;
+    int n = S->ev_n[i];
+    if (n == ED_KEV && !(t < et[n - 1])) { S->hor[i] = t; return 0; }   /* not kept: bounds what is known */
+    int32_t *ep = S->ev_p + o;
+    uint32_t *ec = S->ev_c + o;
+    for (int m = 0; m < n; m++) if (et[m] == t && ep[m] == p) return 0;   /* already known */
+    if (n == ED_KEV) {
+        if (et[n - 1] < S->hor[i]) S->hor[i] = et[n - 1];                 /* the dropped entry */
+        n--;
+    }
+    int q = n;
+    while (q > 0 && et[q - 1] > t) { et[q] = et[q - 1]; ep[q] = ep[q - 1]; ec[q] = ec[q - 1]; q--; }
+    et[q] = t; ep[q] = p; ec[q] = c;
+    S->ev_n[i] = (uint8_t)(n + 1);
+    if (q == 0) { S->tcoll[i] = t; return 1; }
+    return 0;
+}
+static inline void ev_clear(Sim *S, int i)
+{
+    S->ev_n[i] = 0; S->hor[i] = ED_INF; S->tcoll[i] = ED_INF;
+}
+/* drop stale head entries; returns 1 if a usable head remains */
+static inline int ev_pop_stale(Sim *S, int i)
+{
+    size_t o = (size_t)ED_KEV * i;
+    double *et = S->ev_t + o;
+    int32_t *ep = S->ev_p + o;
+    uint32_t *ec = S->ev_c + o;
+    int n = S->ev_n[i], h = 0;
+    while (h < n && ep[h] >= 0 && S->cnt[ep[h]] != ec[h]) h++;
+    if (h) {
+        for (int m = 0; m + h < n; m++) { et[m] = et[m + h]; ep[m] = ep[m + h]; ec[m] = ec[m + h]; }
+        n -= h;
+        S->ev_n[i] = (uint8_t)n;
+    }
+    if (n > 0 && et[0] <= S->hor[i]) { S->tcoll[i] = et[0]; return 1; }
+    return 0;
+}
+
+/* drop stale head entries only if a usable entry remains (else leave them: the sphere rescans
+ * when its stale head reaches the top of the heap); returns 1 if the head changed */
+static inline int ev_fix_head(Sim *S, int i)
+{
+    size_t o = (size_t)ED_KEV * i;
+    const int32_t *ep = S->ev_p + o;
+    const uint32_t *ec = S->ev_c + o;
+    int n = S->ev_n[i], h = 0;
+    while (h < n && ep[h] >= 0 && S->cnt[ep[h]] != ec[h]) h++;
+    if (h == 0 || h == n || !(S->ev_t[o + h] <= S->hor[i])) return 0;
+    return ev_pop_stale(S, i);
+}
+
+/* a predicted pair time t of (i, k), offered to both partners ("stealing") */
+static inline void steal(Sim *S, int i, int k, double t)
+{
+    ev_insert(S, i, t, k, S->cnt[k]);
+    if (ev_insert(S, k, t, i, S->cnt[i]) && t < S->key[k]) {
+        S->key[k] = t;
+        if (S->heap_live) heap_up(S, S->hpos[k]);
+    }
+}
+
+#endif

@@ -1,0 +1,416 @@
+/* Cells and event prediction: cell lists and cell-exit times, the pair and base event times,
+ * the scans of the neighbour cells (whole neighbourhood, or the newly adjacent layer after a
+ * cell exit) and of the base, and, in box mode, the per-particle neighbour lists whose "cell
+ * exit" is leaving the shell around the list-build position. */
+#include "cells.h"
+#include "calendar.h"
+#include <stdlib.h>
+#include <string.h>
+#include <stdio.h>
+
+/* ---------------- event times ---------------- */
+/* pair (i,k): both evaluated at the later of their reference times; pure in the two states */
+static inline __attribute__((always_inline)) double pair_time_inl(const Sim *S, int i, int k, const double shift[3])
+{
+    double ti = S->t0[i], tk = S->t0[k];
+    double tr = ti > tk ? ti : tk, di = tr - ti, dk = tr - tk;
+    const double *xi = S->x + 3*i, *xk = S->x + 3*k, *vi = S->v + 3*i, *vk = S->v + 3*k;
+    double r[3], c[3];
+    if (S->gravity) {
+        for (int a = 0; a < 3; a++) {
+            r[a] = (xi[a] + (vi[a] + 0.5 * S->g[a] * di) * di) - (xk[a] + (vk[a] + 0.5 * S->g[a] * dk) * dk) - shift[a];
+            c[a] = (vi[a] + S->g[a] * di) - (vk[a] + S->g[a] * dk);
+        }
+    } else {
+        for (int a = 0; a < 3; a++) {
+            r[a] = (xi[a] + vi[a] * di) - (xk[a] + vk[a] * dk) - shift[a];
+            c[a] = vi[a] - vk[a];
+        }
+    }
+    double tau = pair_tau(r, c);
+    return tau == ED_INF ? ED_INF : tr + tau;
+}
+double pair_event_time(const Sim *S, int i, int k, const double shift[3]) { return pair_time_inl(S, i, k, shift); }
+
+/* particle i against the base sphere centred at (bx, 0.5, bz) (unwrapped), from i's own state;
+ * T is the look-ahead window (absolute time), the result does not depend on it */
+double base_event_time(const Sim *S, int i, double bx, double bz, double Tabs)
+{
+    const double *xi = S->x + 3*i, *vi = S->v + 3*i;
+    double r[3] = { xi[0] - bx, xi[1] - 0.5, xi[2] - bz };
+    double T = Tabs - S->t0[i];
+    if (T < 0.0) T = 0.0;
+    if (T != ED_INF) {
+        double vmag = sqrt(dot3(vi, vi)), rmag = sqrt(dot3(r, r));
+        if (rmag - 1.0 > (vmag + 0.5 * T) * T) return ED_INF;   /* |g| = 1 */
+    }
+    double tau = base_tau(r, vi, S->g, T);
+    return tau == ED_INF ? ED_INF : S->t0[i] + tau;
+}
+
+/* ---------------- cells ---------------- */
+static inline int cell_of(const Sim *S, const int32_t *U)
+{
+    int cx = imod(U[0], S->nc[0]);
+    int cy = S->per[1] ? imod(U[1], S->nc[1]) : U[1];
+    int cz = imod(U[2], S->nc[2]);
+    return (cx * S->nc[1] + cy) * S->nc[2] + cz;
+}
+void cell_insert(Sim *S, int i)
+{
+    int c = cell_of(S, S->U + 3*i);
+    S->cell[i] = c; S->prev[i] = -1; S->next[i] = S->head[c];
+    if (S->head[c] >= 0) S->prev[S->head[c]] = i;
+    S->head[c] = i;
+}
+void cell_remove(Sim *S, int i)
+{
+    int c = S->cell[i];
+    if (S->prev[i] >= 0) S->next[S->prev[i]] = S->next[i]; else S->head[c] = S->next[i];
+    if (S->next[i] >= 0) S->prev[S->next[i]] = S->prev[i];
+}
+void cell_coord_init(Sim *S, int i)
+{
+    double p[3];
+    sim_pos(S, i, S->t, p);
+    for (int a = 0; a < 3; a++) {
+        int u = (int)floor(p[a] / S->w[a]);
+        if (!S->per[a]) { if (u < 0) u = 0; if (u > S->nc[a] - 1) u = S->nc[a] - 1; }
+        S->U[3*i+a] = u;
+        S->img[3*i+a] = S->per[a] ? fdiv(u, S->nc[a]) : 0;
+    }
+}
+
+void compute_cross(Sim *S, int i)
+{
+    if (S->nl_on) { nl_leave(S, i); return; }
+    double tnow = S->t - S->t0[i];
+    double best = ED_INF;
+    int ba = 0, bd = 0;
+    for (int a = 0; a < 3; a++) {
+        int u = S->U[3*i+a];
+        double lo = u * S->w[a], hi = (u + 1) * S->w[a];
+        if (!S->per[a]) { if (u == 0) lo = -ED_INF; if (u == S->nc[a] - 1) hi = ED_INF; }
+        int d = 0;
+        double tau = exit_tau(S->x[3*i+a], S->v[3*i+a], S->g[a], lo, hi, tnow, &d);
+        if (tau < best) { best = tau; ba = a; bd = d; }
+    }
+    S->tcross[i] = best == ED_INF ? ED_INF : S->t0[i] + best;
+    S->caxis[i] = (int8_t)ba; S->cdir[i] = (int8_t)bd;
+}
+
+
+/* ---------------- predictions ---------------- */
+/* Pair times of i with the candidates k (gathered from the cells first), then the few that
+ * collide are offered to both partners. */
+#define CAND_MAX 256
+/* pair_tau(r, c) as a select instead of branches (same operations, same result, bit for bit):
+ * INF if not approaching or missing, tr if overlapped and approaching, else tr + tau */
+static inline double pair_sel(double tr, const double r[3], const double c[3])
+{
+    double b = r[0] * c[0] + r[1] * c[1] + r[2] * c[2];
+    double cc = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] - 1.0;
+    double a = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+    double disc = b * b - a * cc;
+    double sq = sqrt(disc > 0.0 ? disc : 0.0);
+    double hit = tr + cc / (-b + sq);
+    double res = disc > 0.0 ? hit : ED_INF;
+    res = cc <= 0.0 ? tr : res;
+    return b < 0.0 ? res : ED_INF;
+}
+/* offer the pair times tt of i with cand to both partners */
+static inline void offer(Sim *S, int i, const int32_t *cand, const double *tt, int n)
+{
+    const uint32_t ci = S->cnt[i];
+    for (int m = 0; m < n; m++) {
+        int k = cand[m];
+        if (tt[m] != ED_INF) steal(S, i, k, tt[m]);
+        /* k's earliest collision was with i before i's velocity changed: drop it now rather than
+         * when it reaches the top of the heap */
+        size_t o = (size_t)ED_KEV * k;
+        if (S->ev_p[o] == i && S->ev_n[k] && S->ev_c[o] != ci && ev_fix_head(S, k)) heap_update(S, k);
+    }
+}
+static void scan_cands(Sim *S, int i, const int32_t *cand, const int8_t *cw, int n)
+{
+    double tt[CAND_MAX];
+    const int32_t *mi = S->img + 3*i, *IMG = S->img;
+    const double L0 = S->L[0], L1 = S->L[1], L2 = S->L[2];
+    const double *PK = S->pk;
+    const double *xi = PK + 8*(size_t)i, *vi = xi + 3, ti = xi[6];
+    if (S->gravity) {
+        const double g[3] = { S->g[0], S->g[1], S->g[2] };
+        for (int m = 0; m < n; m++) {
+            int k = cand[m];
+            const int32_t *mk = IMG + 3*k;
+            const double *xk = PK + 8*(size_t)k, *vk = xk + 3;
+            double sh[3] = { (mi[0] - mk[0] + cw[3*m]) * L0, (mi[1] - mk[1] + cw[3*m+1]) * L1,
+                             (mi[2] - mk[2] + cw[3*m+2]) * L2 };
+            /* pair_time_inl with the zero lag dropped (x + (v + g 0/2) 0 == x exactly) */
+            double tk = xk[6], tr, r[3], c[3];
+            if (ti >= tk) {
+                double dk = ti - tk;
+                tr = ti;
+                for (int a = 0; a < 3; a++) {
+                    r[a] = xi[a] - (xk[a] + (vk[a] + 0.5 * g[a] * dk) * dk) - sh[a];
+                    c[a] = vi[a] - (vk[a] + g[a] * dk);
+                }
+            } else {
+                double di = tk - ti;
+                tr = tk;
+                for (int a = 0; a < 3; a++) {
+                    r[a] = (xi[a] + (vi[a] + 0.5 * g[a] * di) * di) - xk[a] - sh[a];
+                    c[a] = (vi[a] + g[a] * di) - vk[a];
+                }
+            }
+            tt[m] = pair_sel(tr, r, c);
+        }
+    } else {
+        for (int m = 0; m < n; m++) {
+            int k = cand[m];
+            const int32_t *mk = IMG + 3*k;
+            const double *xk = PK + 8*(size_t)k, *vk = xk + 3;
+            double sh[3] = { (mi[0] - mk[0] + cw[3*m]) * L0, (mi[1] - mk[1] + cw[3*m+1]) * L1,
+                             (mi[2] - mk[2] + cw[3*m+2]) * L2 };
+            double tk = xk[6], tr, r[3], c[3];
+            if (ti >= tk) {
+                double dk = ti - tk;
+                tr = ti;
+                for (int a = 0; a < 3; a++) { r[a] = xi[a] - (xk[a] + vk[a] * dk) - sh[a]; c[a] = vi[a] - vk[a]; }
+            } else {
+                double di = tk - ti;
+                tr = tk;
+                for (int a = 0; a < 3; a++) { r[a] = (xi[a] + vi[a] * di) - xk[a] - sh[a]; c[a] = vi[a] - vk[a]; }
+            }
+            tt[m] = pair_sel(tr, r, c);
+        }
+    }
+    offer(S, i, cand, tt, n);
+}
+
+/* scan the particles of the given cells (with their periodic wraps relative to i's cell) */
+static void scan_cells(Sim *S, int i, const int32_t *cells, const int8_t *wraps, int ncell)
+{
+    int32_t cand[CAND_MAX];
+    int8_t cw[3 * CAND_MAX];
+    int n = 0;
+    for (int q = 0; q < ncell; q++) {
+        if (cells[q] < 0) break;
+        for (int k = S->head[cells[q]]; k >= 0; k = S->next[k]) {
+            if (k == i) continue;
+            cand[n] = k;
+            cw[3*n] = wraps[3*q]; cw[3*n+1] = wraps[3*q+1]; cw[3*n+2] = wraps[3*q+2];
+            if (++n == CAND_MAX) { scan_cands(S, i, cand, cw, n); n = 0; }
+        }
+    }
+    if (n) scan_cands(S, i, cand, cw, n);
+}
+
+void base_scan(Sim *S, int i)
+{
+    /* window: nothing later than the crossing (base candidates are redone there), the horizon,
+     * or the second-earliest known collision is needed; what the window leaves out becomes the
+     * horizon (a stale head then falls back on the second entry, or a rescan) */
+    double W = S->tcross[i] < S->hor[i] ? S->tcross[i] : S->hor[i];
+    int ne = S->ev_n[i];
+    if (ne > 0) { double e2 = S->ev_t[(size_t)ED_KEV * i + (ne >= 2 ? 1 : 0)]; if (e2 < W) W = e2; }
+    int ux = S->U[3*i], uz = S->U[3*i+2], lx = S->P.lx, lz = S->P.lz;
+    for (int dx = -1; dx <= 1; dx++)
+        for (int dz = -1; dz <= 1; dz++) {
+            int gx = ux + dx, gz = uz + dz;
+            double t = base_event_time(S, i, gx + 0.5, gz + 0.5, W);
+            if (t < W) ev_insert(S, i, t, -1 - (imod(gx, lx) * lz + imod(gz, lz)), 0);
+        }
+    if (W < S->tcross[i] && W < S->hor[i]) {
+        S->hor[i] = W;
+        const double *et = S->ev_t + (size_t)ED_KEV * i;   /* keep only entries inside the horizon */
+        int n = S->ev_n[i];
+        while (n > 0 && et[n - 1] > W) n--;
+        S->ev_n[i] = (uint8_t)n;
+    }
+}
+
+/* ---------------- neighbour lists (box) ---------------- */
+static inline int32_t *nl_at(const Sim *S, int i) { return S->nl + (size_t)4 * ED_NLMAX * i; }
+static void nl_add(Sim *S, int i, int k, int n0, int n1, int n2)
+{
+    int m = S->nl_n[i];
+    if (m == ED_NLMAX) {     /* impossible without overlaps (see ED_NLMAX) */
+        fprintf(stderr, "edchute: error: neighbour list of particle %d overflows\n", i);
+        exit(EXIT_FAILURE_RUN);
+    }
+    int32_t *e = nl_at(S, i) + 4 * m;
+    e[0] = k; e[1] = n0; e[2] = n1; e[3] = n2;
+    S->nl_n[i] = m + 1;
+}
+static inline void nl_del(Sim *S, int k, int i)      /* remove i from k's list */
+{
+    int32_t *e = nl_at(S, k);
+    int m = S->nl_n[k];
+    for (int q = 0; q < m; q++)
+        if (e[4 * q] == i) {
+            m--;
+            for (int c = 0; c < 4; c++) e[4 * q + c] = e[4 * m + c];
+            S->nl_n[k] = m;
+            return;
+        }
+}
+/* list i against the build positions in the 27 cells around i's cell (box: all 27 present, in
+ * build_nbr's order), skipping cells entirely beyond the list range; also list i with them
+ * (both), or, at a full rebuild (!both), only pairs k > i, into both lists */
+void nl_scan(Sim *S, int i, int both)
+{
+    const double R2 = S->nl_r2, L0 = S->L[0], L1 = S->L[1], L2 = S->L[2];
+    const int c = S->cell[i];
+    const int32_t *cells = S->nbr + (size_t)27 * c, *mi = S->img + 3*i, *IMG = S->img;
+    const int8_t *wr = S->nbw + (size_t)81 * c;
+    const double *pi = S->xb + 3*i, *XC = S->xc, *ci = S->xc + 4*(size_t)i;
+    double dd[3][3];            /* squared distance from xb_i to the neighbour slab, per axis */
+    for (int a = 0; a < 3; a++) {
+        double f = pi[a] - S->U[3*i+a] * S->w[a], lo = f, hi = S->w[a] - f;
+        lo = lo > 0.0 ? lo : 0.0; hi = hi > 0.0 ? hi : 0.0;
+        dd[a][0] = lo * lo; dd[a][1] = 0.0; dd[a][2] = hi * hi;
+    }
+    for (int q = 0; q < 27; q++) {
+        if (cells[q] < 0) break;
+        if (dd[0][q / 9] + dd[1][(q / 3) % 3] + dd[2][q % 3] >= R2) continue;
+        /* d = xb_i - xb_k - n L with n = img_i - img_k + wrap, from the primary-box copies */
+        const int w0 = wr[3*q], w1 = wr[3*q+1], w2 = wr[3*q+2];
+        const double e0 = ci[0] - w0 * L0, e1 = ci[1] - w1 * L1, e2 = ci[2] - w2 * L2;
+        for (int k = S->head[cells[q]]; k >= 0; k = S->next[k]) {
+            if (k == i || (!both && k < i)) continue;
+            const double *ck = XC + 4*(size_t)k;
+            double d0 = e0 - ck[0], d1 = e1 - ck[1], d2 = e2 - ck[2];
+            if (d0 * d0 + d1 * d1 + d2 * d2 < R2) {
+                int n0 = mi[0] - IMG[3*k] + w0, n1 = mi[1] - IMG[3*k+1] + w1, n2 = mi[2] - IMG[3*k+2] + w2;
+                nl_add(S, i, k, n0, n1, n2);
+                nl_add(S, k, i, -n0, -n1, -n2);
+            }
+        }
+    }
+}
+/* i leaves its shell: new build position (its position now), cell, and list */
+void nl_move(Sim *S, int i)
+{
+    const int32_t *e = nl_at(S, i);
+    if (++S->nl_stamp == 0) { memset(S->nl_mark, 0, sizeof *S->nl_mark * (size_t)S->N); S->nl_stamp = 1; }
+    for (int q = 0; q < S->nl_n[i]; q++) { S->nl_mark[e[4 * q]] = S->nl_stamp; nl_del(S, e[4 * q], i); }
+    S->nl_n[i] = 0;
+    double p[3];
+    sim_pos(S, i, S->t, p);
+    for (int a = 0; a < 3; a++) {
+        int u = (int)floor(p[a] / S->w[a]);
+        S->xb[3*i+a] = p[a];
+        S->U[3*i+a] = u;
+        S->img[3*i+a] = fdiv(u, S->nc[a]);
+    }
+    nl_setc(S, i);
+    cell_remove(S, i);
+    cell_insert(S, i);
+    nl_scan(S, i, 1);
+}
+/* time i leaves the ball of radius delta/2 around xb (no gravity in the box) */
+void nl_leave(Sim *S, int i)
+{
+    const double *x = S->x + 3*i, *v = S->v + 3*i, *b = S->xb + 3*i;
+    double d[3] = { x[0] - b[0], x[1] - b[1], x[2] - b[2] };
+    double A = dot3(v, v), B = dot3(d, v), C = dot3(d, d) - S->nl_h2, tau = ED_INF;
+    if (A > 0.0) {
+        double D = B * B - A * C;
+        double s = sqrt(D > 0.0 ? D : 0.0);
+        tau = B <= 0.0 ? (s - B) / A : -C / (B + s);
+    }
+    double t = S->t0[i] + tau;
+    S->tcross[i] = t < S->t ? S->t : t;
+    S->caxis[i] = 0; S->cdir[i] = 0;
+}
+/* pair times of i with its listed neighbours (only those not marked with the current stamp if
+ * fresh_only: after a list rebuild, the old neighbours' events are still known) */
+void scan_nl(Sim *S, int i, int fresh_only)
+{
+    int32_t cand[ED_NLMAX];
+    double tt[ED_NLMAX];
+    const int n = S->nl_n[i];
+    const int32_t *e = nl_at(S, i);
+    const double L0 = S->L[0], L1 = S->L[1], L2 = S->L[2];
+    const double *PK = S->pk;
+    const double *xi = PK + 8*(size_t)i, *vi = xi + 3, ti = xi[6];
+    int nn = 0;
+    for (int m = 0; m < n; m++) {
+        int k = e[4*m];
+        if (fresh_only && S->nl_mark[k] == S->nl_stamp) continue;
+        const double *xk = PK + 8*(size_t)k, *vk = xk + 3;
+        double sh[3] = { e[4*m+1] * L0, e[4*m+2] * L1, e[4*m+3] * L2 };
+        double tk = xk[6], tr, r[3], c[3];
+        if (ti >= tk) {
+            double dk = ti - tk;
+            tr = ti;
+            for (int a = 0; a < 3; a++) { r[a] = xi[a] - (xk[a] + vk[a] * dk) - sh[a]; c[a] = vi[a] - vk[a]; }
+        } else {
+            double di = tk - ti;
+            tr = tk;
+            for (int a = 0; a < 3; a++) { r[a] = (xi[a] + vi[a] * di) - xk[a] - sh[a]; c[a] = vi[a] - vk[a]; }
+        }
+        cand[nn] = k;
+        tt[nn++] = pair_sel(tr, r, c);
+    }
+    offer(S, i, cand, tt, nn);
+}
+
+void scan_full(Sim *S, int i)
+{
+    ev_clear(S, i);
+    if (S->nl_on) { scan_nl(S, i, 0); return; }
+    scan_cells(S, i, S->nbr + (size_t)27 * S->cell[i], S->nbw + (size_t)81 * S->cell[i], 27);
+    if (S->geo == GEO_CHUTE && S->U[3*i+1] <= 1) base_scan(S, i);
+}
+
+void build_nbr(Sim *S)
+{
+    for (int cx = 0; cx < S->nc[0]; cx++)
+        for (int cy = 0; cy < S->nc[1]; cy++)
+            for (int cz = 0; cz < S->nc[2]; cz++) {
+                int c = (cx * S->nc[1] + cy) * S->nc[2] + cz, q = 0;
+                int32_t *nb = S->nbr + (size_t)27 * c;
+                int8_t *nw = S->nbw + (size_t)81 * c;
+                for (int dx = -1; dx <= 1; dx++)
+                    for (int dy = -1; dy <= 1; dy++) {
+                        int y = cy + dy, wy = 0;
+                        if (S->per[1]) { wy = fdiv(y, S->nc[1]); y = imod(y, S->nc[1]); }
+                        else if (y < 0 || y >= S->nc[1]) continue;
+                        for (int dz = -1; dz <= 1; dz++) {
+                            nb[q] = (imod(cx + dx, S->nc[0]) * S->nc[1] + y) * S->nc[2] + imod(cz + dz, S->nc[2]);
+                            nw[3*q] = (int8_t)fdiv(cx + dx, S->nc[0]); nw[3*q+1] = (int8_t)wy;
+                            nw[3*q+2] = (int8_t)fdiv(cz + dz, S->nc[2]);
+                            q++;
+                        }
+                    }
+                for (; q < 27; q++) nb[q] = -1;
+            }
+}
+
+/* after i moved by one cell along axis a in direction d: scan the newly adjacent layer */
+void scan_layer(Sim *S, int i, int a, int d)
+{
+    int c[3], o[3];
+    const int32_t *U = S->U + 3*i;
+    c[0] = imod(U[0], S->nc[0]); c[2] = imod(U[2], S->nc[2]);
+    c[1] = S->per[1] ? imod(U[1], S->nc[1]) : U[1];
+    int b1 = (a + 1) % 3, b2 = (a + 2) % 3, cl[9], nq = 0;
+    int8_t wr[27];
+    for (int p = -1; p <= 1; p++)
+        for (int q = -1; q <= 1; q++) {
+            o[a] = c[a] + d; o[b1] = c[b1] + p; o[b2] = c[b2] + q;
+            int ok = 1, w[3] = {0, 0, 0};
+            for (int m = 0; m < 3; m++) {
+                if (S->per[m]) { w[m] = fdiv(o[m], S->nc[m]); o[m] = imod(o[m], S->nc[m]); }
+                else if (o[m] < 0 || o[m] >= S->nc[m]) ok = 0;
+            }
+            if (ok) {
+                for (int m = 0; m < 3; m++) wr[3*nq+m] = (int8_t)w[m];
+                cl[nq++] = (o[0] * S->nc[1] + o[1]) * S->nc[2] + o[2];
+            }
+        }
+    scan_cells(S, i, cl, wr, nq);
+}
+

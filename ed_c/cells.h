@@ -1,0 +1,35 @@
+/* Cells and event prediction (cells.c): cell lists and cell-exit times, pair and base event
+ * times, the scans that predict a particle's collisions (neighbour cells, the newly adjacent
+ * layer after a cell exit, the base), and the box-mode neighbour lists. */
+#ifndef CELLS_H
+#define CELLS_H
+#include "sim.h"
+
+/* pair (i,k) with k shifted by `shift`: both evaluated at the later of their reference times */
+double pair_event_time(const Sim *S, int i, int k, const double shift[3]);
+/* particle i against the base sphere centred at (bx, 0.5, bz); T: look-ahead (absolute time) */
+double base_event_time(const Sim *S, int i, double bx, double bz, double T);
+
+/* cell lists */
+void build_nbr(Sim *S);                  /* the 27 neighbour cells of every cell, with wraps */
+void cell_coord_init(Sim *S, int i);     /* U and img of i from its position at S->t */
+void cell_insert(Sim *S, int i);
+void cell_remove(Sim *S, int i);
+void compute_cross(Sim *S, int i);       /* tcross, caxis, cdir of i (box lists: nl_leave) */
+
+/* predictions: offered to both partners through the calendar */
+void scan_full(Sim *S, int i);           /* clear i's known events and rescan its neighbourhood */
+void scan_layer(Sim *S, int i, int a, int d);   /* after a cell exit along a in direction d */
+void base_scan(Sim *S, int i);           /* chute: the nine base spheres below i */
+
+/* box: neighbour lists */
+static inline void nl_setc(Sim *S, int i)     /* primary-box copy xc of i's build position */
+{
+    for (int a = 0; a < 3; a++) S->xc[4*(size_t)i+a] = S->xb[3*i+a] - S->img[3*i+a] * S->L[a];
+}
+void nl_scan(Sim *S, int i, int both);   /* list i against the build positions around it */
+void nl_move(Sim *S, int i);             /* i leaves its shell: new build position, cell, list */
+void nl_leave(Sim *S, int i);            /* time i leaves its shell (into tcross) */
+void scan_nl(Sim *S, int i, int fresh_only);    /* pair times of i with its listed neighbours */
+
+#endif
