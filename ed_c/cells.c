@@ -106,17 +106,22 @@ void compute_cross(Sim *S, int i)
 #define CAND_MAX 256
 /* pair_tau(r, c) as a select instead of branches (same operations, same result, bit for bit):
  * INF if not approaching or missing, tr if overlapped and approaching, else tr + tau */
-static inline double pair_sel(double tr, const double r[3], const double c[3])
+typedef double v2d __attribute__((vector_size(16)));
+static inline double pair_sel_bca(double tr, double b, double cc, double a)
 {
-    double b = r[0] * c[0] + r[1] * c[1] + r[2] * c[2];
-    double cc = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] - 1.0;
-    double a = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
     double disc = b * b - a * cc;
     double sq = sqrt(disc > 0.0 ? disc : 0.0);
     double hit = tr + cc / (-b + sq);
     double res = disc > 0.0 ? hit : ED_INF;
     res = cc <= 0.0 ? tr : res;
     return b < 0.0 ? res : ED_INF;
+}
+static inline double pair_sel(double tr, const double r[3], const double c[3])
+{
+    double b = r[0] * c[0] + r[1] * c[1] + r[2] * c[2];
+    double cc = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] - 1.0;
+    double a = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+    return pair_sel_bca(tr, b, cc, a);
 }
 /* offer the pair times tt of i with cand to both partners */
 static inline void offer(Sim *S, int i, const int32_t *cand, const double *tt, int n)
@@ -131,79 +136,89 @@ static inline void offer(Sim *S, int i, const int32_t *cand, const double *tt, i
         if (S->ev_p[o] == i && S->ev_n[k] && S->ev_c[o] != ci && ev_fix_head(S, k)) heap_update(S, k);
     }
 }
-static void scan_cands(Sim *S, int i, const int32_t *cand, const int8_t *cw, int n)
+/* pair time of i (packed state xi, vi, ti) with k shifted by sh: pair_time_inl with the zero lag
+ * dropped (x + (v + g 0/2) 0 == x exactly), as a select */
+static inline __attribute__((always_inline)) double pair_pk(const double *xi, const double *vi, double ti,
+                                                            const double *xk, const double sh[3],
+                                                            const double g[3], int grav)
 {
+    const double *vk = xk + 3;
+    double tk = xk[6], tr, r[3], c[3];
+    if (grav) {
+        if (ti >= tk) {
+            /* axes 0 and 1 as one SSE2 pair: the same IEEE operations, lane by lane */
+            double dk = ti - tk;
+            const v2d dkv = { dk, dk }, g01 = { g[0], g[1] }, h01 = { 0.5 * g[0], 0.5 * g[1] };
+            v2d xi01, vi01, xk01, vk01, sh01;
+            memcpy(&xi01, xi, 16); memcpy(&vi01, vi, 16); memcpy(&xk01, xk, 16); memcpy(&vk01, vk, 16);
+            memcpy(&sh01, sh, 16);
+            v2d r01 = xi01 - (xk01 + (vk01 + h01 * dkv) * dkv) - sh01;
+            v2d c01 = vi01 - (vk01 + g01 * dkv);
+            double r2 = xi[2] - (xk[2] + (vk[2] + 0.5 * g[2] * dk) * dk) - sh[2];
+            double c2 = vi[2] - (vk[2] + g[2] * dk);
+            v2d rc = r01 * c01, rr = r01 * r01, cc2 = c01 * c01;
+            double b = rc[0] + rc[1] + r2 * c2;
+            double cc = rr[0] + rr[1] + r2 * r2 - 1.0;
+            double aa = cc2[0] + cc2[1] + c2 * c2;
+            return pair_sel_bca(ti, b, cc, aa);
+        } else {
+            double di = tk - ti;
+            tr = tk;
+            for (int a = 0; a < 3; a++) {
+                r[a] = (xi[a] + (vi[a] + 0.5 * g[a] * di) * di) - xk[a] - sh[a];
+                c[a] = (vi[a] + g[a] * di) - vk[a];
+            }
+        }
+    } else {
+        if (ti >= tk) {
+            double dk = ti - tk;
+            tr = ti;
+            for (int a = 0; a < 3; a++) { r[a] = xi[a] - (xk[a] + vk[a] * dk) - sh[a]; c[a] = vi[a] - vk[a]; }
+        } else {
+            double di = tk - ti;
+            tr = tk;
+            for (int a = 0; a < 3; a++) { r[a] = (xi[a] + vi[a] * di) - xk[a] - sh[a]; c[a] = vi[a] - vk[a]; }
+        }
+    }
+    return pair_sel(tr, r, c);
+}
+
+/* pair times of i with the particles of the given cells (with their periodic wraps relative to
+ * i's cell), computed while walking the cells; then offered to both partners in the same order
+ * (pair times are pure in the two states, which offering does not change) */
+static inline __attribute__((always_inline)) void scan_cells_g(Sim *S, int i, const int32_t *cells,
+                                                                const int8_t *wraps, int ncell, int grav)
+{
+    int32_t cand[CAND_MAX];
     double tt[CAND_MAX];
+    int n = 0;
     const int32_t *mi = S->img + 3*i, *IMG = S->img;
+    const int32_t *head = S->head, *next = S->next;
     const double L0 = S->L[0], L1 = S->L[1], L2 = S->L[2];
     const double *PK = S->pk;
     const double *xi = PK + 8*(size_t)i, *vi = xi + 3, ti = xi[6];
-    if (S->gravity) {
-        const double g[3] = { S->g[0], S->g[1], S->g[2] };
-        for (int m = 0; m < n; m++) {
-            int k = cand[m];
-            const int32_t *mk = IMG + 3*k;
-            const double *xk = PK + 8*(size_t)k, *vk = xk + 3;
-            double sh[3] = { (mi[0] - mk[0] + cw[3*m]) * L0, (mi[1] - mk[1] + cw[3*m+1]) * L1,
-                             (mi[2] - mk[2] + cw[3*m+2]) * L2 };
-            /* pair_time_inl with the zero lag dropped (x + (v + g 0/2) 0 == x exactly) */
-            double tk = xk[6], tr, r[3], c[3];
-            if (ti >= tk) {
-                double dk = ti - tk;
-                tr = ti;
-                for (int a = 0; a < 3; a++) {
-                    r[a] = xi[a] - (xk[a] + (vk[a] + 0.5 * g[a] * dk) * dk) - sh[a];
-                    c[a] = vi[a] - (vk[a] + g[a] * dk);
-                }
-            } else {
-                double di = tk - ti;
-                tr = tk;
-                for (int a = 0; a < 3; a++) {
-                    r[a] = (xi[a] + (vi[a] + 0.5 * g[a] * di) * di) - xk[a] - sh[a];
-                    c[a] = (vi[a] + g[a] * di) - vk[a];
-                }
-            }
-            tt[m] = pair_sel(tr, r, c);
-        }
-    } else {
-        for (int m = 0; m < n; m++) {
-            int k = cand[m];
-            const int32_t *mk = IMG + 3*k;
-            const double *xk = PK + 8*(size_t)k, *vk = xk + 3;
-            double sh[3] = { (mi[0] - mk[0] + cw[3*m]) * L0, (mi[1] - mk[1] + cw[3*m+1]) * L1,
-                             (mi[2] - mk[2] + cw[3*m+2]) * L2 };
-            double tk = xk[6], tr, r[3], c[3];
-            if (ti >= tk) {
-                double dk = ti - tk;
-                tr = ti;
-                for (int a = 0; a < 3; a++) { r[a] = xi[a] - (xk[a] + vk[a] * dk) - sh[a]; c[a] = vi[a] - vk[a]; }
-            } else {
-                double di = tk - ti;
-                tr = tk;
-                for (int a = 0; a < 3; a++) { r[a] = (xi[a] + vi[a] * di) - xk[a] - sh[a]; c[a] = vi[a] - vk[a]; }
-            }
-            tt[m] = pair_sel(tr, r, c);
-        }
-    }
-    offer(S, i, cand, tt, n);
-}
-
-/* scan the particles of the given cells (with their periodic wraps relative to i's cell) */
-static void scan_cells(Sim *S, int i, const int32_t *cells, const int8_t *wraps, int ncell)
-{
-    int32_t cand[CAND_MAX];
-    int8_t cw[3 * CAND_MAX];
-    int n = 0;
+    const double g[3] = { S->g[0], S->g[1], S->g[2] };
     for (int q = 0; q < ncell; q++) {
         if (cells[q] < 0) break;
-        for (int k = S->head[cells[q]]; k >= 0; k = S->next[k]) {
+        int k = head[cells[q]];
+        if (k < 0) continue;
+        /* mi - mk + wrap, as (mi + wrap) - mk: the same integer */
+        const int s0 = mi[0] + wraps[3*q], s1 = mi[1] + wraps[3*q+1], s2 = mi[2] + wraps[3*q+2];
+        for (; k >= 0; k = next[k]) {
             if (k == i) continue;
+            const int32_t *mk = IMG + 3*k;
+            double sh[3] = { (s0 - mk[0]) * L0, (s1 - mk[1]) * L1, (s2 - mk[2]) * L2 };
             cand[n] = k;
-            cw[3*n] = wraps[3*q]; cw[3*n+1] = wraps[3*q+1]; cw[3*n+2] = wraps[3*q+2];
-            if (++n == CAND_MAX) { scan_cands(S, i, cand, cw, n); n = 0; }
+            tt[n] = pair_pk(xi, vi, ti, PK + 8*(size_t)k, sh, g, grav);
+            if (++n == CAND_MAX) { offer(S, i, cand, tt, n); n = 0; }
         }
     }
-    if (n) scan_cands(S, i, cand, cw, n);
+    if (n) offer(S, i, cand, tt, n);
+}
+static void scan_cells(Sim *S, int i, const int32_t *cells, const int8_t *wraps, int ncell)
+{
+    if (S->gravity) scan_cells_g(S, i, cells, wraps, ncell, 1);
+    else scan_cells_g(S, i, cells, wraps, ncell, 0);
 }
 
 void base_scan(Sim *S, int i)
@@ -215,9 +230,46 @@ void base_scan(Sim *S, int i)
     int ne = S->ev_n[i];
     if (ne > 0) { double e2 = S->ev_t[(size_t)ED_KEV * i + (ne >= 2 ? 1 : 0)]; if (e2 < W) W = e2; }
     int ux = S->U[3*i], uz = S->U[3*i+2], lx = S->P.lx, lz = S->P.lz;
+    /* bounding box of i's trajectory over the window: a base sphere farther than 1 (with a
+     * margin far above round-off) from it cannot be touched before W, so base_event_time would
+     * return INF or a time >= W; skipping it changes nothing */
+    double blo[3], bhi[3];
+    double Tw = W - S->t0[i];
+    if (Tw < 0.0) Tw = 0.0;
+    const int boxed = Tw < ED_INF;
+    if (boxed)
+        for (int a = 0; a < 3; a++) {
+            double p0 = S->x[3*i+a], va = S->v[3*i+a], ga = S->g[a];
+            double p1 = p0 + (va + 0.5 * ga * Tw) * Tw, lo = p0 < p1 ? p0 : p1, hi = p0 < p1 ? p1 : p0;
+            if (ga != 0.0) {
+                double ts = -va / ga;
+                if (ts > 0.0 && ts < Tw) {
+                    double pv = p0 + (va + 0.5 * ga * ts) * ts;
+                    if (pv < lo) lo = pv;
+                    if (pv > hi) hi = pv;
+                }
+            }
+            blo[a] = lo; bhi[a] = hi;
+        }
+    double dy2 = 0.0;
+    if (boxed) {
+        double dy = blo[1] - 0.5;
+        if (0.5 - bhi[1] > dy) dy = 0.5 - bhi[1];
+        if (dy > 0.0) dy2 = dy * dy;
+    }
+    /* too high (or low) for the whole window: no base sphere can be touched */
+    if (!(boxed && dy2 > 1.0 + 1e-6))
     for (int dx = -1; dx <= 1; dx++)
         for (int dz = -1; dz <= 1; dz++) {
             int gx = ux + dx, gz = uz + dz;
+            if (boxed) {
+                double bx = gx + 0.5, bz = gz + 0.5;
+                double ex = blo[0] - bx, ez = blo[2] - bz;
+                if (bx - bhi[0] > ex) ex = bx - bhi[0];
+                if (bz - bhi[2] > ez) ez = bz - bhi[2];
+                double d2 = dy2 + (ex > 0.0 ? ex * ex : 0.0) + (ez > 0.0 ? ez * ez : 0.0);
+                if (d2 > 1.0 + 1e-6) continue;
+            }
             double t = base_event_time(S, i, gx + 0.5, gz + 0.5, W);
             if (t < W) ev_insert(S, i, t, -1 - (imod(gx, lx) * lz + imod(gz, lz)), 0);
         }

@@ -39,21 +39,34 @@ static inline double hp_val(const Traj *q, double t)
     return dot3(c, c) + dot3(p, q->g);
 }
 
+/* fmax for arguments that are never -0 (fabs values): no libm call */
+static inline double max_nn(double a, double b) { return (a > b || b != b) ? a : b; }
+
+/* F and dF at t from one evaluation of the trajectory (the same expressions as f_val, h_val and
+ * hp_val): mode 0: F = h, dF = h'; mode 1: F = f, dF = h */
+static inline __attribute__((always_inline)) double fd_val(int mode, const Traj *q, double t, double *d)
+{
+    double p[3], c[3];
+    traj_p(q, t, p, c);
+    if (mode == 0) { *d = dot3(c, c) + dot3(p, q->g); return dot3(p, c); }
+    *d = dot3(p, c);
+    return dot3(p, p) - 1.0 - q->off;
+}
+
 /* Root of F on [a, b] where F(a), F(b) have opposite signs (F(b) may be 0), F monotone on [a,b].
- * Safeguarded Newton; returns the bracket end on the side of sign(F(b)) at convergence. */
-static double solve_bracket(double (*F)(const Traj *, double), double (*dF)(const Traj *, double),
-                            const Traj *q, double a, double b, double fa)
+ * Safeguarded Newton; returns the bracket end on the side of sign(F(b)) at convergence.
+ * F = h (mode 0) or f (mode 1), specialised per mode. */
+static inline __attribute__((always_inline)) double solve_bracket_m(int mode, const Traj *q, double a, double b, double fa)
 {
     int sa = fa > 0.0;
     double x = 0.5 * (a + b);
     double step_old = b - a, step = step_old;
     for (int it = 0; it < 200; it++) {
-        double fx = F(q, x);
+        double d, fx = fd_val(mode, q, x, &d);
         if (fx == 0.0) return x;
         if ((fx > 0.0) == sa) a = x; else b = x;
         double width = b - a;
-        if (width <= 4.0 * DBL_EPSILON * fmax(fabs(a), fabs(b)) || width <= 1e-300) break;
-        double d = dF(q, x);
+        if (width <= 4.0 * DBL_EPSILON * max_nn(fabs(a), fabs(b)) || width <= 1e-300) break;
         double xn = (d != 0.0) ? x - fx / d : a - 1.0;
         if (xn > a && xn < b && fabs(xn - x) < 0.5 * step_old) {
             step_old = step;
@@ -69,6 +82,8 @@ static double solve_bracket(double (*F)(const Traj *, double), double (*dF)(cons
     }
     return b;
 }
+static double solve_bracket_h(const Traj *q, double a, double b, double fa) { return solve_bracket_m(0, q, a, b, fa); }
+static double solve_bracket_f(const Traj *q, double a, double b, double fa) { return solve_bracket_m(1, q, a, b, fa); }
 
 /* real roots of A t^2 + B t + C = 0 (A != 0), sorted; returns count (0 or 2, equal roots allowed) */
 static int quad_roots(double A, double B, double C, double *r1, double *r2)
@@ -107,7 +122,7 @@ double base_tau(const double r[3], const double v[3], const double g[3], double 
     f0 -= q.off;
     double gg = dot3(g, g), vg = dot3(v, g), vv = dot3(v, v), rg = dot3(r, g);
     /* h(t) = gg/2 t^3 + 3/2 vg t^2 + (vv + rg) t + rv ; h'(t) = 3/2 gg t^2 + 3 vg t + (vv + rg) */
-    double U = 1.0 + fmax(fmax(fabs(1.5 * vg), fabs(vv + rg)), fabs(h0)) / (0.5 * gg); /* Cauchy bound */
+    double U = 1.0 + max_nn(max_nn(fabs(1.5 * vg), fabs(vv + rg)), fabs(h0)) / (0.5 * gg); /* Cauchy bound */
     double pts[4];
     int np = 0;
     pts[np++] = 0.0;
@@ -125,12 +140,21 @@ double base_tau(const double r[3], const double v[3], const double g[3], double 
         }
         double hb = h_val(&q, b), st;
         if (k > 0 && ha == 0.0) st = a;
-        else if ((ha < 0.0 && hb > 0.0) || (ha > 0.0 && hb < 0.0)) st = solve_bracket(h_val, hp_val, &q, a, b, ha);
+        else if ((ha < 0.0 && hb > 0.0) || (ha > 0.0 && hb < 0.0)) {
+            /* T before this stationary point, f clearly positive at both ends of [prev, T]: f is
+             * monotone there, so nothing touches in the window and st need not be solved for
+             * (the margins put T and the contact, if any, clearly beyond the solver's reach) */
+            if (T < b && fprev > 1e-9) {
+                double hT = h_val(&q, T);
+                if ((ha < 0.0 ? hT < -1e-9 : hT > 1e-9) && f_val(&q, T) > 1e-9) return ED_INF;
+            }
+            st = solve_bracket_h(&q, a, b, ha);
+        }
         else { ha = hb; continue; }
         ha = hb;
         double fs = f_val(&q, st);
         if (fprev > 0.0 && fs <= 0.0) {
-            double t = (fs == 0.0) ? st : solve_bracket(f_val, h_val, &q, prev, st, fprev);
+            double t = (fs == 0.0) ? st : solve_bracket_f(&q, prev, st, fprev);
             return t <= T ? t : ED_INF;
         }
         if (st > T) return ED_INF;
