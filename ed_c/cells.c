@@ -387,24 +387,14 @@ void scan_nl(Sim *S, int i, int fresh_only)
     const double L0 = S->L[0], L1 = S->L[1], L2 = S->L[2];
     const double *PK = S->pk;
     const double *xi = PK + 8*(size_t)i, *vi = xi + 3, ti = xi[6];
+    const double no_gravity[3] = { 0.0, 0.0, 0.0 };
     int nn = 0;
     for (int m = 0; m < n; m++) {
         int k = e[4*m];
         if (fresh_only && S->nl_mark[k] == S->nl_stamp) continue;
-        const double *xk = PK + 8*(size_t)k, *vk = xk + 3;
-        double sh[3] = { e[4*m+1] * L0, e[4*m+2] * L1, e[4*m+3] * L2 };
-        double tk = xk[6], tr, r[3], c[3];
-        if (ti >= tk) {
-            double dk = ti - tk;
-            tr = ti;
-            for (int a = 0; a < 3; a++) { r[a] = xi[a] - (xk[a] + vk[a] * dk) - sh[a]; c[a] = vi[a] - vk[a]; }
-        } else {
-            double di = tk - ti;
-            tr = tk;
-            for (int a = 0; a < 3; a++) { r[a] = (xi[a] + vi[a] * di) - xk[a] - sh[a]; c[a] = vi[a] - vk[a]; }
-        }
+        const double sh[3] = { e[4*m+1] * L0, e[4*m+2] * L1, e[4*m+3] * L2 };
         cand[nn] = k;
-        tt[nn++] = pair_sel(tr, r, c);
+        tt[nn++] = pair_pk(xi, vi, ti, PK + 8*(size_t)k, sh, no_gravity, 0);  /* box: no gravity */
     }
     offer(S, i, cand, tt, nn);
 }
