@@ -104,25 +104,6 @@ void compute_cross(Sim *S, int i)
 /* Pair times of i with the candidates k (gathered from the cells first), then the few that
  * collide are offered to both partners. */
 #define CAND_MAX 256
-/* pair_tau(r, c) as a select instead of branches (same operations, same result, bit for bit):
- * INF if not approaching or missing, tr if overlapped and approaching, else tr + tau */
-typedef double v2d __attribute__((vector_size(16)));
-static inline double pair_sel_bca(double tr, double b, double cc, double a)
-{
-    double disc = b * b - a * cc;
-    double sq = sqrt(disc > 0.0 ? disc : 0.0);
-    double hit = tr + cc / (-b + sq);
-    double res = disc > 0.0 ? hit : ED_INF;
-    res = cc <= 0.0 ? tr : res;
-    return b < 0.0 ? res : ED_INF;
-}
-static inline double pair_sel(double tr, const double r[3], const double c[3])
-{
-    double b = r[0] * c[0] + r[1] * c[1] + r[2] * c[2];
-    double cc = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] - 1.0;
-    double a = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
-    return pair_sel_bca(tr, b, cc, a);
-}
 /* offer the pair times tt of i with cand to both partners */
 static inline void offer(Sim *S, int i, const int32_t *cand, const double *tt, int n)
 {
@@ -136,51 +117,69 @@ static inline void offer(Sim *S, int i, const int32_t *cand, const double *tt, i
         if (S->ev_p[o] == i && S->ev_n[k] && S->ev_c[o] != ci && ev_fix_head(S, k)) heap_update(S, k);
     }
 }
-/* pair time of i (packed state xi, vi, ti) with k shifted by sh: pair_time_inl with the zero lag
- * dropped (x + (v + g 0/2) 0 == x exactly), as a select */
-static inline __attribute__((always_inline)) double pair_pk(const double *xi, const double *vi, double ti,
-                                                            const double *xk, const double sh[3],
-                                                            const double g[3], int grav)
+/* Pair times of i (packed state pi = x, v, t0) with the n candidates cand, k shifted by
+ * (s0, s1, s2)[m], into tt[m]; ED_VW lanes at a time (GCC vector extensions: AVX-512 or AVX2
+ * under -march=native, SSE2 pairs otherwise).  Lane by lane these are the IEEE operations of
+ * pair_time_inl + pair_tau for the later reference time tr = max(ti, tk): the earlier state is
+ * advanced by its lag d >= 0 and the later one by a lag of exactly 0, which leaves it unchanged
+ * (x + (v + g 0/2) 0 == x, v + g 0 == v), so no branch on which one is later is needed.
+ * -ffp-contract=off keeps a*b+c from becoming an FMA, so results are bit-identical to the
+ * scalar pair_event_time (tested against the brute-force search). */
+typedef double vd __attribute__((vector_size(8 * ED_VW)));
+typedef long long vl __attribute__((vector_size(8 * ED_VW)));
+static inline vd vsel(vl m, vd a, vd b) { return (vd)(((vl)a & m) | ((vl)b & ~m)); }
+static void pair_times(const double *PK, const double *pi, const int32_t *cand,
+                       const double *s0, const double *s1, const double *s2, int n,
+                       const double g[3], int grav, double *tt)
 {
-    const double *vk = xk + 3;
-    double tk = xk[6], tr, r[3], c[3];
-    if (grav) {
-        if (ti >= tk) {
-            /* axes 0 and 1 as one SSE2 pair: the same IEEE operations, lane by lane */
-            double dk = ti - tk;
-            const v2d dkv = { dk, dk }, g01 = { g[0], g[1] }, h01 = { 0.5 * g[0], 0.5 * g[1] };
-            v2d xi01, vi01, xk01, vk01, sh01;
-            memcpy(&xi01, xi, 16); memcpy(&vi01, vi, 16); memcpy(&xk01, xk, 16); memcpy(&vk01, vk, 16);
-            memcpy(&sh01, sh, 16);
-            v2d r01 = xi01 - (xk01 + (vk01 + h01 * dkv) * dkv) - sh01;
-            v2d c01 = vi01 - (vk01 + g01 * dkv);
-            double r2 = xi[2] - (xk[2] + (vk[2] + 0.5 * g[2] * dk) * dk) - sh[2];
-            double c2 = vi[2] - (vk[2] + g[2] * dk);
-            v2d rc = r01 * c01, rr = r01 * r01, cc2 = c01 * c01;
-            double b = rc[0] + rc[1] + r2 * c2;
-            double cc = rr[0] + rr[1] + r2 * r2 - 1.0;
-            double aa = cc2[0] + cc2[1] + c2 * c2;
-            return pair_sel_bca(ti, b, cc, aa);
-        } else {
-            double di = tk - ti;
-            tr = tk;
-            for (int a = 0; a < 3; a++) {
-                r[a] = (xi[a] + (vi[a] + 0.5 * g[a] * di) * di) - xk[a] - sh[a];
-                c[a] = (vi[a] + g[a] * di) - vk[a];
-            }
+    const double ti = pi[6];
+    const vd zero = {0}, one = zero + 1.0, inf = zero + ED_INF, tiv = zero + ti;
+    const vd xi0 = zero + pi[0], xi1 = zero + pi[1], xi2 = zero + pi[2];
+    const vd vi0 = zero + pi[3], vi1 = zero + pi[4], vi2 = zero + pi[5];
+    const vd g0 = zero + g[0], g1 = zero + g[1], g2 = zero + g[2];
+    const vd h0 = zero + 0.5 * g[0], h1 = zero + 0.5 * g[1], h2 = zero + 0.5 * g[2];
+    for (int m0 = 0; m0 < n; m0 += ED_VW) {
+        vd xk0, xk1, xk2, vk0, vk1, vk2, tk, sh0, sh1, sh2;
+        for (int l = 0; l < ED_VW; l++) {
+            int m = m0 + l < n ? m0 + l : m0;          /* tail lanes repeat lane 0 */
+            const double *q = PK + 8 * (size_t)cand[m];
+            xk0[l] = q[0]; xk1[l] = q[1]; xk2[l] = q[2];
+            vk0[l] = q[3]; vk1[l] = q[4]; vk2[l] = q[5]; tk[l] = q[6];
+            sh0[l] = s0[m]; sh1[l] = s1[m]; sh2[l] = s2[m];
         }
-    } else {
-        if (ti >= tk) {
-            double dk = ti - tk;
-            tr = ti;
-            for (int a = 0; a < 3; a++) { r[a] = xi[a] - (xk[a] + vk[a] * dk) - sh[a]; c[a] = vi[a] - vk[a]; }
+        vl later = tiv >= tk;                          /* i is the later one: advance k */
+        vd tr = vsel(later, tiv, tk);
+        vd dk = vsel(later, tiv - tk, zero), di = vsel(later, zero, tk - tiv);
+        vd r0, r1, r2, c0, c1, c2;
+        if (grav) {
+            r0 = (xi0 + (vi0 + h0 * di) * di) - (xk0 + (vk0 + h0 * dk) * dk) - sh0;
+            r1 = (xi1 + (vi1 + h1 * di) * di) - (xk1 + (vk1 + h1 * dk) * dk) - sh1;
+            r2 = (xi2 + (vi2 + h2 * di) * di) - (xk2 + (vk2 + h2 * dk) * dk) - sh2;
+            c0 = (vi0 + g0 * di) - (vk0 + g0 * dk);
+            c1 = (vi1 + g1 * di) - (vk1 + g1 * dk);
+            c2 = (vi2 + g2 * di) - (vk2 + g2 * dk);
         } else {
-            double di = tk - ti;
-            tr = tk;
-            for (int a = 0; a < 3; a++) { r[a] = (xi[a] + vi[a] * di) - xk[a] - sh[a]; c[a] = vi[a] - vk[a]; }
+            r0 = (xi0 + vi0 * di) - (xk0 + vk0 * dk) - sh0;
+            r1 = (xi1 + vi1 * di) - (xk1 + vk1 * dk) - sh1;
+            r2 = (xi2 + vi2 * di) - (xk2 + vk2 * dk) - sh2;
+            c0 = vi0 - vk0; c1 = vi1 - vk1; c2 = vi2 - vk2;
         }
+        /* pair_tau as selects: INF if not approaching or missing, tr if overlapped and
+         * approaching, else tr + c / (-b + sqrt(b^2 - ac)) */
+        vd b = r0 * c0 + r1 * c1 + r2 * c2;
+        vd cc = r0 * r0 + r1 * r1 + r2 * r2 - one;
+        vd a = c0 * c0 + c1 * c1 + c2 * c2;
+        vd disc = b * b - a * cc;
+        vl pos = disc > zero;
+        vd sq = vsel(pos, disc, zero);
+        for (int l = 0; l < ED_VW; l++) sq[l] = __builtin_sqrt(sq[l]);
+        vd hit = tr + cc / (sq - b);
+        vd res = vsel(pos, hit, inf);
+        res = vsel(cc <= zero, tr, res);
+        res = vsel(b < zero, res, inf);
+        int nl = n - m0 < ED_VW ? n - m0 : ED_VW;
+        for (int l = 0; l < nl; l++) tt[m0 + l] = res[l];
     }
-    return pair_sel(tr, r, c);
 }
 
 /* pair times of i with the particles of the given cells (with their periodic wraps relative to
@@ -190,30 +189,27 @@ static inline __attribute__((always_inline)) void scan_cells_g(Sim *S, int i, co
                                                                 const int8_t *wraps, int ncell, int grav)
 {
     int32_t cand[CAND_MAX];
-    double tt[CAND_MAX];
+    double tt[CAND_MAX], s0[CAND_MAX], s1[CAND_MAX], s2[CAND_MAX];
     int n = 0;
     const int32_t *mi = S->img + 3*i, *IMG = S->img;
     const int32_t *head = S->head, *next = S->next;
     const double L0 = S->L[0], L1 = S->L[1], L2 = S->L[2];
-    const double *PK = S->pk;
-    const double *xi = PK + 8*(size_t)i, *vi = xi + 3, ti = xi[6];
-    const double g[3] = { S->g[0], S->g[1], S->g[2] };
+    const double *PK = S->pk, *pi = PK + 8*(size_t)i;
     for (int q = 0; q < ncell; q++) {
         if (cells[q] < 0) break;
         int k = head[cells[q]];
         if (k < 0) continue;
         /* mi - mk + wrap, as (mi + wrap) - mk: the same integer */
-        const int s0 = mi[0] + wraps[3*q], s1 = mi[1] + wraps[3*q+1], s2 = mi[2] + wraps[3*q+2];
+        const int w0 = mi[0] + wraps[3*q], w1 = mi[1] + wraps[3*q+1], w2 = mi[2] + wraps[3*q+2];
         for (; k >= 0; k = next[k]) {
             if (k == i) continue;
             const int32_t *mk = IMG + 3*k;
-            double sh[3] = { (s0 - mk[0]) * L0, (s1 - mk[1]) * L1, (s2 - mk[2]) * L2 };
             cand[n] = k;
-            tt[n] = pair_pk(xi, vi, ti, PK + 8*(size_t)k, sh, g, grav);
-            if (++n == CAND_MAX) { offer(S, i, cand, tt, n); n = 0; }
+            s0[n] = (w0 - mk[0]) * L0; s1[n] = (w1 - mk[1]) * L1; s2[n] = (w2 - mk[2]) * L2;
+            if (++n == CAND_MAX) { pair_times(PK, pi, cand, s0, s1, s2, n, S->g, grav, tt); offer(S, i, cand, tt, n); n = 0; }
         }
     }
-    if (n) offer(S, i, cand, tt, n);
+    if (n) { pair_times(PK, pi, cand, s0, s1, s2, n, S->g, grav, tt); offer(S, i, cand, tt, n); }
 }
 static void scan_cells(Sim *S, int i, const int32_t *cells, const int8_t *wraps, int ncell)
 {
@@ -381,21 +377,20 @@ void nl_leave(Sim *S, int i)
 void scan_nl(Sim *S, int i, int fresh_only)
 {
     int32_t cand[ED_NLMAX];
-    double tt[ED_NLMAX];
+    double tt[ED_NLMAX], s0[ED_NLMAX], s1[ED_NLMAX], s2[ED_NLMAX];
     const int n = S->nl_n[i];
     const int32_t *e = nl_at(S, i);
     const double L0 = S->L[0], L1 = S->L[1], L2 = S->L[2];
-    const double *PK = S->pk;
-    const double *xi = PK + 8*(size_t)i, *vi = xi + 3, ti = xi[6];
     const double no_gravity[3] = { 0.0, 0.0, 0.0 };
     int nn = 0;
     for (int m = 0; m < n; m++) {
         int k = e[4*m];
         if (fresh_only && S->nl_mark[k] == S->nl_stamp) continue;
-        const double sh[3] = { e[4*m+1] * L0, e[4*m+2] * L1, e[4*m+3] * L2 };
         cand[nn] = k;
-        tt[nn++] = pair_pk(xi, vi, ti, PK + 8*(size_t)k, sh, no_gravity, 0);  /* box: no gravity */
+        s0[nn] = e[4*m+1] * L0; s1[nn] = e[4*m+2] * L1; s2[nn] = e[4*m+3] * L2;
+        nn++;
     }
+    pair_times(S->pk, S->pk + 8*(size_t)i, cand, s0, s1, s2, nn, no_gravity, 0, tt);  /* box: no gravity */
     offer(S, i, cand, tt, nn);
 }
 
