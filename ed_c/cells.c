@@ -118,35 +118,56 @@ static inline void offer(Sim *S, int i, const int32_t *cand, const double *tt, i
     }
 }
 /* Pair times of i (packed state pi = x, v, t0) with the n candidates cand, k shifted by
- * (s0, s1, s2)[m], into tt[m]; ED_VW lanes at a time (GCC vector extensions: AVX-512 or AVX2
- * under -march=native, SSE2 pairs otherwise).  Lane by lane these are the IEEE operations of
+ * (s0, s1, s2)[m], into tt[m]; 8 lanes at a time (GCC vector extensions: one AVX-512 register,
+ * two AVX2 or four SSE2 ones, as -march allows).  s0, s1, s2 are read in whole blocks of 8
+ * (capacity a multiple of 8; the tail is zeroed here).  Lane by lane these are the IEEE operations of
  * pair_time_inl + pair_tau for the later reference time tr = max(ti, tk): the earlier state is
  * advanced by its lag d >= 0 and the later one by a lag of exactly 0, which leaves it unchanged
  * (x + (v + g 0/2) 0 == x, v + g 0 == v), so no branch on which one is later is needed.
  * -ffp-contract=off keeps a*b+c from becoming an FMA, so results are bit-identical to the
  * scalar pair_event_time (tested against the brute-force search). */
-typedef double vd __attribute__((vector_size(8 * ED_VW)));
-typedef long long vl __attribute__((vector_size(8 * ED_VW)));
+typedef double vd __attribute__((vector_size(64)));
+typedef long long vl __attribute__((vector_size(64)));
 static inline vd vsel(vl m, vd a, vd b) { return (vd)(((vl)a & m) | ((vl)b & ~m)); }
 static void pair_times(const double *PK, const double *pi, const int32_t *cand,
-                       const double *s0, const double *s1, const double *s2, int n,
+                       double *s0, double *s1, double *s2, int n,
                        const double g[3], int grav, double *tt)
 {
+    for (int m = n; m % 8; m++) s0[m] = s1[m] = s2[m] = 0.0;   /* defined tail lanes */
     const double ti = pi[6];
     const vd zero = {0}, one = zero + 1.0, inf = zero + ED_INF, tiv = zero + ti;
     const vd xi0 = zero + pi[0], xi1 = zero + pi[1], xi2 = zero + pi[2];
     const vd vi0 = zero + pi[3], vi1 = zero + pi[4], vi2 = zero + pi[5];
     const vd g0 = zero + g[0], g1 = zero + g[1], g2 = zero + g[2];
     const vd h0 = zero + 0.5 * g[0], h1 = zero + 0.5 * g[1], h2 = zero + 0.5 * g[2];
-    for (int m0 = 0; m0 < n; m0 += ED_VW) {
-        vd xk0, xk1, xk2, vk0, vk1, vk2, tk, sh0, sh1, sh2;
-        for (int l = 0; l < ED_VW; l++) {
-            int m = m0 + l < n ? m0 + l : m0;          /* tail lanes repeat lane 0 */
-            const double *q = PK + 8 * (size_t)cand[m];
-            xk0[l] = q[0]; xk1[l] = q[1]; xk2[l] = q[2];
-            vk0[l] = q[3]; vk1[l] = q[4]; vk2[l] = q[5]; tk[l] = q[6];
-            sh0[l] = s0[m]; sh1[l] = s1[m]; sh2[l] = s2[m];
+    for (int m0 = 0; m0 < n; m0 += 8) {
+        /* the candidates' packed rows (one 64-byte line each) as 8 vectors, transposed into
+         * the columns x, v, t0; lanes past n repeat the first candidate */
+        vd r[8];
+        for (int l = 0; l < 8; l++) {
+            int m = m0 + l < n ? m0 + l : m0;
+            memcpy(&r[l], PK + 8 * (size_t)cand[m], sizeof r[l]);
         }
+        const vl lo1 = {0, 8, 2, 10, 4, 12, 6, 14}, hi1 = {1, 9, 3, 11, 5, 13, 7, 15};
+        const vl lo2 = {0, 1, 8, 9, 4, 5, 12, 13}, hi2 = {2, 3, 10, 11, 6, 7, 14, 15};
+        const vl lo4 = {0, 1, 2, 3, 8, 9, 10, 11}, hi4 = {4, 5, 6, 7, 12, 13, 14, 15};
+        vd t[8], u[8];
+        for (int l = 0; l < 8; l += 2) {
+            t[l] = __builtin_shuffle(r[l], r[l + 1], lo1);       /* even columns of rows l, l+1 */
+            t[l + 1] = __builtin_shuffle(r[l], r[l + 1], hi1);   /* odd columns */
+        }
+        for (int h = 0; h < 8; h += 4) {
+            u[h] = __builtin_shuffle(t[h], t[h + 2], lo2);       /* columns 0, 4 of rows h..h+3 */
+            u[h + 1] = __builtin_shuffle(t[h + 1], t[h + 3], lo2);   /* 1, 5 */
+            u[h + 2] = __builtin_shuffle(t[h], t[h + 2], hi2);   /* 2, 6 */
+            u[h + 3] = __builtin_shuffle(t[h + 1], t[h + 3], hi2);   /* 3, 7 */
+        }
+        const vd xk0 = __builtin_shuffle(u[0], u[4], lo4), vk1 = __builtin_shuffle(u[0], u[4], hi4);
+        const vd xk1 = __builtin_shuffle(u[1], u[5], lo4), vk2 = __builtin_shuffle(u[1], u[5], hi4);
+        const vd xk2 = __builtin_shuffle(u[2], u[6], lo4), tk = __builtin_shuffle(u[2], u[6], hi4);
+        const vd vk0 = __builtin_shuffle(u[3], u[7], lo4);
+        vd sh0, sh1, sh2;
+        memcpy(&sh0, s0 + m0, sizeof sh0); memcpy(&sh1, s1 + m0, sizeof sh1); memcpy(&sh2, s2 + m0, sizeof sh2);
         vl later = tiv >= tk;                          /* i is the later one: advance k */
         vd tr = vsel(later, tiv, tk);
         vd dk = vsel(later, tiv - tk, zero), di = vsel(later, zero, tk - tiv);
@@ -172,12 +193,12 @@ static void pair_times(const double *PK, const double *pi, const int32_t *cand,
         vd disc = b * b - a * cc;
         vl pos = disc > zero;
         vd sq = vsel(pos, disc, zero);
-        for (int l = 0; l < ED_VW; l++) sq[l] = __builtin_sqrt(sq[l]);
+        for (int l = 0; l < 8; l++) sq[l] = __builtin_sqrt(sq[l]);
         vd hit = tr + cc / (sq - b);
         vd res = vsel(pos, hit, inf);
         res = vsel(cc <= zero, tr, res);
         res = vsel(b < zero, res, inf);
-        int nl = n - m0 < ED_VW ? n - m0 : ED_VW;
+        int nl = n - m0 < 8 ? n - m0 : 8;
         for (int l = 0; l < nl; l++) tt[m0 + l] = res[l];
     }
 }

@@ -13,9 +13,6 @@
 #define ED_VERSION "edchute 1.0"
 #define ED_INF ((double)INFINITY)
 #define ED_KEV 4           /* collisions remembered per particle */
-#ifndef ED_VW
-#define ED_VW 8            /* lanes of the batched pair-time kernel (doubles per vector) */
-#endif
 #define ED_RING 8          /* recent partners remembered per particle (tc-mode pair) */
 #ifndef ED_NL_SHELL
 #define ED_NL_SHELL 0.35   /* box: neighbour-list shell delta (lists hold pairs within 1 + delta) */
