@@ -15,14 +15,16 @@
 #define ED_KEV 4           /* collisions remembered per particle */
 #define ED_RING 8          /* recent partners remembered per particle (tc-mode pair) */
 #ifndef ED_NL_SHELL
-#define ED_NL_SHELL 0.35   /* box: neighbour-list shell delta (lists hold pairs within 1 + delta) */
+#define ED_NL_SHELL 0.6    /* box: neighbour-list shell delta (lists hold pairs within 1 + delta);
+                              best of 0.25-0.85 at nu = 0.5 with the batched pair kernel */
 #endif
 #ifndef ED_NL_MIN_NU
 #define ED_NL_MIN_NU 0.35  /* box: neighbour lists from this packing fraction up, cell exits below */
 #endif
 #ifndef ED_NLMAX
-#define ED_NLMAX 96        /* list capacity: listed k are within 1 + 2 delta (+1e-9) now, so their
-                              disjoint radius-1/2 balls fit in radius 2.2: at most 84 for delta 0.35 */
+#define ED_NLMAX 160       /* list capacity (a multiple of 8): listed k are within 1 + 2 delta (+1e-9)
+                              now, so their disjoint radius-1/2 balls fit in radius 1.5 + 2 delta:
+                              at most (3 + 4 delta)^3 = 157.5 for delta 0.6 */
 #endif
 
 enum { GEO_CHUTE = 0, GEO_BOX = 1 };
