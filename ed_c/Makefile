@@ -3,7 +3,7 @@ CC      ?= gcc
 # ARCH: the machine's vector units for the batched pair-time kernel; -ffp-contract=off keeps every
 # a*b+c unfused, so results are bit-identical with any ARCH (make ARCH= for a portable binary)
 ARCH    ?= $(shell $(CC) -march=native -E -x c /dev/null >/dev/null 2>&1 && echo -march=native)
-CFLAGS  := -std=c11 -O2 $(ARCH) -ffp-contract=off -Wall -Wextra -Werror -fno-math-errno
+CFLAGS  := -std=c11 -O3 $(ARCH) -ffp-contract=off -Wall -Wextra -Werror -fno-math-errno
 H5FLAGS := $(shell pkg-config --cflags --libs hdf5 2>/dev/null || echo -I/usr/include/hdf5/serial -L/usr/lib/x86_64-linux-gnu/hdf5/serial -lhdf5)
 B       := build
 CORE    := roots.c rng.c calendar.c cells.c collide.c sim.c meas.c

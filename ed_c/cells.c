@@ -49,6 +49,16 @@ double base_event_time(const Sim *S, int i, double bx, double bz, double Tabs)
 }
 
 /* ---------------- cells ---------------- */
+/* slots per cell (cell-exit mode): split a cell of widths w into s^3 boxes of diameter below
+ * 1 - 1e-6; two centres at distance >= 1 - 1e-9 cannot share one, so at most s^3 fit
+ * (unit cells: s = 2, 8 slots) */
+int cell_capacity(const double w[3])
+{
+    double wm = w[0] > w[1] ? w[0] : w[1];
+    if (w[2] > wm) wm = w[2];
+    int s = (int)ceil(wm * sqrt(3.0) / (1.0 - 1e-6));
+    return s * s * s;
+}
 static inline int cell_of(const Sim *S, const int32_t *U)
 {
     int cx = imod(U[0], S->nc[0]);
@@ -59,6 +69,15 @@ static inline int cell_of(const Sim *S, const int32_t *U)
 void cell_insert(Sim *S, int i)
 {
     int c = cell_of(S, S->U + 3*i);
+    if (!S->nl_on) {
+        int s = S->cn[c]++;
+        if (s == S->cap) {     /* impossible without overlaps beyond 1e-9 (see cell_capacity) */
+            fprintf(stderr, "edchute: error: cell %d holds more than %d spheres\n", c, S->cap);
+            exit(EXIT_FAILURE_RUN);
+        }
+        S->cm[(size_t)S->cap * c + s] = i; S->slot[i] = s; S->cell[i] = c;
+        return;
+    }
     S->cell[i] = c; S->prev[i] = -1; S->next[i] = S->head[c];
     if (S->head[c] >= 0) S->prev[S->head[c]] = i;
     S->head[c] = i;
@@ -66,6 +85,12 @@ void cell_insert(Sim *S, int i)
 void cell_remove(Sim *S, int i)
 {
     int c = S->cell[i];
+    if (!S->nl_on) {
+        int32_t *m = S->cm + (size_t)S->cap * c;
+        int last = m[--S->cn[c]];
+        m[S->slot[i]] = last; S->slot[last] = S->slot[i];
+        return;
+    }
     if (S->prev[i] >= 0) S->next[S->prev[i]] = S->next[i]; else S->head[c] = S->next[i];
     if (S->next[i] >= 0) S->prev[S->next[i]] = S->prev[i];
 }
@@ -204,38 +229,56 @@ static void pair_times(const double *PK, const double *pi, const int32_t *cand,
 }
 
 /* pair times of i with the particles of the given cells (with their periodic wraps relative to
- * i's cell), computed while walking the cells; then offered to both partners in the same order
- * (pair times are pure in the two states, which offering does not change) */
+ * i's cell): each cell's cap slots are copied whole and the count advanced (no branch on how
+ * many it holds), i itself included (its pair time with itself is INF); then the shifts, the
+ * batched pair times, and the offers to both partners (pair times are pure in the two states,
+ * which offering does not change) */
 static inline __attribute__((always_inline)) void scan_cells_g(Sim *S, int i, const int32_t *cells,
-                                                                const int8_t *wraps, int ncell, int grav)
+                                                                const int8_t *wraps, int ncell, int grav,
+                                                                const int cap)
 {
-    int32_t cand[CAND_MAX];
+    int32_t cand[CAND_MAX + 32];
+    uint8_t cq[CAND_MAX + 32];
     double tt[CAND_MAX], s0[CAND_MAX], s1[CAND_MAX], s2[CAND_MAX];
-    int n = 0;
-    const int32_t *mi = S->img + 3*i, *IMG = S->img;
-    const int32_t *head = S->head, *next = S->next;
+    int w[27][3];
+    const int32_t *mi = S->img + 3*i, *IMG = S->img, *CM = S->cm, *CN = S->cn;
     const double L0 = S->L[0], L1 = S->L[1], L2 = S->L[2];
     const double *PK = S->pk, *pi = PK + 8*(size_t)i;
+    int n = 0;
     for (int q = 0; q < ncell; q++) {
-        if (cells[q] < 0) break;
-        int k = head[cells[q]];
-        if (k < 0) continue;
+        const int c = cells[q];
+        if (c < 0) break;
         /* mi - mk + wrap, as (mi + wrap) - mk: the same integer */
-        const int w0 = mi[0] + wraps[3*q], w1 = mi[1] + wraps[3*q+1], w2 = mi[2] + wraps[3*q+2];
-        for (; k >= 0; k = next[k]) {
-            if (k == i) continue;
-            const int32_t *mk = IMG + 3*k;
-            cand[n] = k;
-            s0[n] = (w0 - mk[0]) * L0; s1[n] = (w1 - mk[1]) * L1; s2[n] = (w2 - mk[2]) * L2;
-            if (++n == CAND_MAX) { pair_times(PK, pi, cand, s0, s1, s2, n, S->g, grav, tt); offer(S, i, cand, tt, n); n = 0; }
+        w[q][0] = mi[0] + wraps[3*q]; w[q][1] = mi[1] + wraps[3*q+1]; w[q][2] = mi[2] + wraps[3*q+2];
+        if (n + cap > CAND_MAX) {     /* flush (only for caps above 8) */
+            for (int m = 0; m < n; m++) {
+                const int k = cand[m], *wq = w[cq[m]], *mk = IMG + 3*k;
+                s0[m] = (wq[0] - mk[0]) * L0; s1[m] = (wq[1] - mk[1]) * L1; s2[m] = (wq[2] - mk[2]) * L2;
+            }
+            pair_times(PK, pi, cand, s0, s1, s2, n, S->g, grav, tt);
+            offer(S, i, cand, tt, n);
+            n = 0;
         }
+        memcpy(cand + n, CM + (size_t)cap * c, sizeof *cand * (size_t)cap);
+        memset(cq + n, q, (size_t)cap);
+        n += CN[c];
     }
-    if (n) { pair_times(PK, pi, cand, s0, s1, s2, n, S->g, grav, tt); offer(S, i, cand, tt, n); }
+    for (int m = 0; m < n; m++) {
+        const int k = cand[m], *wq = w[cq[m]], *mk = IMG + 3*k;
+        s0[m] = (wq[0] - mk[0]) * L0; s1[m] = (wq[1] - mk[1]) * L1; s2[m] = (wq[2] - mk[2]) * L2;
+    }
+    pair_times(PK, pi, cand, s0, s1, s2, n, S->g, grav, tt);
+    offer(S, i, cand, tt, n);
 }
 static void scan_cells(Sim *S, int i, const int32_t *cells, const int8_t *wraps, int ncell)
 {
-    if (S->gravity) scan_cells_g(S, i, cells, wraps, ncell, 1);
-    else scan_cells_g(S, i, cells, wraps, ncell, 0);
+    if (S->cap == 8) {
+        if (S->gravity) scan_cells_g(S, i, cells, wraps, ncell, 1, 8);
+        else scan_cells_g(S, i, cells, wraps, ncell, 0, 8);
+    } else {
+        if (S->gravity) scan_cells_g(S, i, cells, wraps, ncell, 1, S->cap);
+        else scan_cells_g(S, i, cells, wraps, ncell, 0, S->cap);
+    }
 }
 
 void base_scan(Sim *S, int i)

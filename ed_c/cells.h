@@ -13,6 +13,7 @@ double base_event_time(const Sim *S, int i, double bx, double bz, double T);
 /* cell lists */
 void build_nbr(Sim *S);                  /* the 27 neighbour cells of every cell, with wraps */
 void cell_coord_init(Sim *S, int i);     /* U and img of i from its position at S->t */
+int  cell_capacity(const double w[3]);  /* slots per cell (cell-exit mode) */
 void cell_insert(Sim *S, int i);
 void cell_remove(Sim *S, int i);
 void compute_cross(Sim *S, int i);       /* tcross, caxis, cdir of i (box lists: nl_leave) */

@@ -143,7 +143,7 @@ void sim_rebuild(Sim *S)
             }
     }
     for (int i = 0; i < S->N; i++) pk_sync(S, i);
-    for (int c = 0; c < S->ncell; c++) S->head[c] = -1;
+    for (int c = 0; c < S->ncell; c++) { S->head[c] = -1; S->cn[c] = 0; }
     for (int i = S->N - 1; i >= 0; i--) cell_insert(S, i);
     if (S->nl_on) {
         for (int i = 0; i < S->N; i++) { S->nl_n[i] = 0; nl_setc(S, i); }
@@ -240,6 +240,8 @@ int sim_init(Sim *S, const Params *P, char *err, size_t errlen)
     S->pk = aligned_alloc(64, (size_t)64 * (N > 0 ? N : 1));
     if (!S->pk) goto oom;
     memset(S->pk, 0, (size_t)64 * (N > 0 ? N : 1));
+    S->cap = S->nl_on ? 0 : cell_capacity(S->w);
+    ALLOC(S->cn, S->ncell); ALLOC(S->slot, N); ALLOC(S->cm, (size_t)S->cap * S->ncell);
     if (S->nl_on) { ALLOC(S->xb, 3*N); ALLOC(S->nl, (size_t)4 * ED_NLMAX * N); ALLOC(S->nl_n, N); ALLOC(S->nl_mark, N); ALLOC(S->xc, 4*N); }
     for (int i = 0; i < N; i++) S->tlast[i] = -ED_INF;
     for (size_t k = 0; k < (size_t)ED_RING * N; k++) { S->ring_p[k] = TC_RING_EMPTY; S->ring_t[k] = -ED_INF; }
@@ -308,6 +310,7 @@ void sim_free(Sim *S)
     free(S->prev); free(S->yoff); free(S->tcoll); free(S->tcross); free(S->hor); free(S->ev_t); free(S->ev_p); free(S->ev_c); free(S->ev_n);
     free(S->cnt); free(S->caxis); free(S->cdir); free(S->heap); free(S->hpos); free(S->key); free(S->hkey);
     free(S->tlast); free(S->ring_p); free(S->ring_t); free(S->ring_h); free(S->xb); free(S->nl); free(S->nl_n); free(S->nl_mark); free(S->xc); free(S->pk);
+    free(S->cm); free(S->cn); free(S->slot);
     meas_free(&S->M);
     memset(S, 0, sizeof *S);
 }

@@ -27,7 +27,12 @@ typedef struct Sim {
                                   scans (one cache line each); kept in step by advance, the
                                   collision rules and sim_rebuild */
     int32_t *U;                /* unwrapped cell coordinates [3N] */
-    int32_t *cell, *head, *next, *prev;
+    int32_t *cell, *head, *next, *prev;   /* list mode: each cell's build positions, linked */
+    /* cell-exit mode: each cell's members in cap fixed slots (cm[c * cap + s], cn[c] used,
+     * slot[i] = i's slot), so a scan copies whole cells without walking links; cap bounds how
+     * many centres at mutual distance >= 1 - 1e-9 fit in a cell (8 for the chute's unit cells) */
+    int cap;
+    int32_t *cm, *cn, *slot;
     int32_t *nbr;              /* 27 neighbour cells per cell (-1 padded) */
     int8_t *nbw;               /* their periodic wraps (-1, 0, 1) per axis */
     int32_t *img;              /* periodic image of each sphere's cell: floor(U / nc) [3N] */
