@@ -1,24 +1,47 @@
-/* Event calendar (calendar.c): one heap entry per particle, keyed by the earlier of its next
- * cell exit (tcross) and its earliest known collision (tcoll); per particle, its ED_KEV earliest
- * known collisions, sorted, with the partner's collision counter at prediction (stale entries
- * are detected by comparing counters) and a horizon hor[i] beyond which nothing is known. */
+/* Event calendar (calendar.c): one tournament-tree leaf per particle, keyed by the earlier of
+ * its next cell exit (tcross) and its earliest known collision (tcoll); per particle, its ED_KEV
+ * earliest known collisions, sorted, with the partner's collision counter at prediction (stale
+ * entries are detected by comparing counters) and a horizon hor[i] beyond which nothing is
+ * known. */
 #ifndef CALENDAR_H
 #define CALENDAR_H
 #include "sim.h"
 
-void heap_up(Sim *S, int pos);
-void heap_down(Sim *S, int pos);
-void heap_build(Sim *S);     /* heap of all particles from key[] */
+void heap_build(Sim *S);     /* tree of all particles from key[] */
 
-/* ---------------- heap ---------------- */
+/* ---------------- tournament tree ----------------
+ * Node q (root 0) has children 2q+1 and 2q+2; particle i is the leaf n-1+i, which makes the
+ * tree complete for any n.  heap[q] is the particle with the smallest key below q and hkey[q]
+ * its key, so the minimum stays at heap[0], hkey[0] and a replay reads only the siblings on
+ * i's path.  A replay is log2(n) branch-free steps whatever the direction of the key change,
+ * where the binary heap's sift-down paid data-dependent branches at every level.  It always
+ * runs to the root: stopping at the first unchanged node measured slower (by 2-6 % in both
+ * the box and the chute benchmarks). */
+static inline void tree_replay(Sim *S, int i, double k)
+{
+    int q = S->hn - 1 + i;
+    int32_t w = i;
+    S->hkey[q] = k;
+    while (q > 0) {
+        int s = q - 1 + ((q & 1) << 1);         /* q+1 if q is a left child, else q-1 */
+        double ks = S->hkey[s];
+        int32_t ws = S->heap[s];
+        int t = ks < k;
+        w = t ? ws : w;
+        k = t ? ks : k;
+        q = (q - 1) >> 1;
+        S->heap[q] = w; S->hkey[q] = k;
+    }
+}
+
 /* re-key i after tcoll[i] or tcross[i] changed */
 static inline void heap_update(Sim *S, int i)
 {
     double k = S->tcoll[i] < S->tcross[i] ? S->tcoll[i] : S->tcross[i];
     double old = S->key[i];
     S->key[i] = k;
-    if (!S->heap_live) return;
-    if (k < old) heap_up(S, S->hpos[i]); else if (k > old) heap_down(S, S->hpos[i]);
+    if (!S->heap_live || k == old) return;
+    tree_replay(S, i, k);
 }
 
 /* ---------------- known collisions per particle ---------------- */
@@ -85,7 +108,7 @@ static inline void steal(Sim *S, int i, int k, double t)
     ev_insert(S, i, t, k, S->cnt[k]);
     if (ev_insert(S, k, t, i, S->cnt[i]) && t < S->key[k]) {
         S->key[k] = t;
-        if (S->heap_live) heap_up(S, S->hpos[k]);
+        if (S->heap_live) tree_replay(S, k, t);
     }
 }
 

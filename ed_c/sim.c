@@ -234,7 +234,7 @@ int sim_init(Sim *S, const Params *P, char *err, size_t errlen)
     ALLOC(S->cell, N); ALLOC(S->head, S->ncell); ALLOC(S->nbr, (size_t)27 * S->ncell); ALLOC(S->nbw, (size_t)81 * S->ncell); ALLOC(S->img, 3*N); ALLOC(S->next, N); ALLOC(S->prev, N); ALLOC(S->yoff, N);
     ALLOC(S->tcoll, N); ALLOC(S->tcross, N); ALLOC(S->hor, N); ALLOC(S->ev_t, (size_t)ED_KEV * N);
     ALLOC(S->ev_p, (size_t)ED_KEV * N); ALLOC(S->ev_c, (size_t)ED_KEV * N); ALLOC(S->ev_n, N); ALLOC(S->cnt, N);
-    ALLOC(S->caxis, N); ALLOC(S->cdir, N); ALLOC(S->heap, N); ALLOC(S->hpos, N); ALLOC(S->key, N); ALLOC(S->hkey, N);
+    ALLOC(S->caxis, N); ALLOC(S->cdir, N); ALLOC(S->heap, 2*N); ALLOC(S->key, N); ALLOC(S->hkey, 2*N);
     ALLOC(S->tlast, N); ALLOC(S->ring_p, (size_t)ED_RING * N); ALLOC(S->ring_t, (size_t)ED_RING * N);
     ALLOC(S->ring_h, N);
     S->pk = aligned_alloc(64, (size_t)64 * (N > 0 ? N : 1));
@@ -308,7 +308,7 @@ void sim_free(Sim *S)
 {
     free(S->x); free(S->v); free(S->t0); free(S->U); free(S->cell); free(S->head); free(S->nbr); free(S->nbw); free(S->img); free(S->next);
     free(S->prev); free(S->yoff); free(S->tcoll); free(S->tcross); free(S->hor); free(S->ev_t); free(S->ev_p); free(S->ev_c); free(S->ev_n);
-    free(S->cnt); free(S->caxis); free(S->cdir); free(S->heap); free(S->hpos); free(S->key); free(S->hkey);
+    free(S->cnt); free(S->caxis); free(S->cdir); free(S->heap); free(S->key); free(S->hkey);
     free(S->tlast); free(S->ring_p); free(S->ring_t); free(S->ring_h); free(S->xb); free(S->nl); free(S->nl_n); free(S->nl_mark); free(S->xc); free(S->pk);
     free(S->cm); free(S->cn); free(S->slot);
     meas_free(&S->M);

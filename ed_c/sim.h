@@ -58,8 +58,9 @@ typedef struct Sim {
     uint32_t *ev_c, *cnt;
     uint8_t *ev_n;
     int8_t *caxis, *cdir;
-    /* heap */
-    int32_t *heap, *hpos;
+    /* calendar (calendar.h): key[i] = i's next event time; heap/hkey [2N-1] the tournament tree
+     * (winner particle and its key per node, leaves from N-1), hn its number of leaves */
+    int32_t *heap;
     double *key, *hkey;
     int hn, heap_live;
     /* TC */
