@@ -49,12 +49,12 @@ static inline void heap_update(Sim *S, int i)
 static inline int ev_insert(Sim *S, int i, double t, int32_t p, uint32_t c)
 {
     if (!(t < S->hor[i])) return 0;
-    size_t o = (size_t)ED_KEV * i;
-    double *et = S->ev_t + o;
+    EvList *L = S->ev + i;
+    double *et = L->t;
     int n = S->ev_n[i];
     if (n == ED_KEV && !(t < et[n - 1])) { S->hor[i] = t; return 0; }   /* not kept: bounds what is known */
-    int32_t *ep = S->ev_p + o;
-    uint32_t *ec = S->ev_c + o;
+    int32_t *ep = L->p;
+    uint32_t *ec = L->c;
     for (int m = 0; m < n; m++) if (et[m] == t && ep[m] == p) return 0;   /* already known */
     if (n == ED_KEV) {
         if (et[n - 1] < S->hor[i]) S->hor[i] = et[n - 1];                 /* the dropped entry */
@@ -74,10 +74,9 @@ static inline void ev_clear(Sim *S, int i)
 /* drop stale head entries; returns 1 if a usable head remains */
 static inline int ev_pop_stale(Sim *S, int i)
 {
-    size_t o = (size_t)ED_KEV * i;
-    double *et = S->ev_t + o;
-    int32_t *ep = S->ev_p + o;
-    uint32_t *ec = S->ev_c + o;
+    double *et = S->ev[i].t;
+    int32_t *ep = S->ev[i].p;
+    uint32_t *ec = S->ev[i].c;
     int n = S->ev_n[i], h = 0;
     while (h < n && ep[h] >= 0 && S->cnt[ep[h]] != ec[h]) h++;
     if (h) {
@@ -93,12 +92,11 @@ static inline int ev_pop_stale(Sim *S, int i)
  * when its stale head reaches the top of the heap); returns 1 if the head changed */
 static inline int ev_fix_head(Sim *S, int i)
 {
-    size_t o = (size_t)ED_KEV * i;
-    const int32_t *ep = S->ev_p + o;
-    const uint32_t *ec = S->ev_c + o;
+    const int32_t *ep = S->ev[i].p;
+    const uint32_t *ec = S->ev[i].c;
     int n = S->ev_n[i], h = 0;
     while (h < n && ep[h] >= 0 && S->cnt[ep[h]] != ec[h]) h++;
-    if (h == 0 || h == n || !(S->ev_t[o + h] <= S->hor[i])) return 0;
+    if (h == 0 || h == n || !(S->ev[i].t[h] <= S->hor[i])) return 0;
     return ev_pop_stale(S, i);
 }
 

@@ -138,8 +138,7 @@ static inline void offer(Sim *S, int i, const int32_t *cand, const double *tt, i
         if (tt[m] != ED_INF) steal(S, i, k, tt[m]);
         /* k's earliest collision was with i before i's velocity changed: drop it now rather than
          * when it reaches the top of the heap */
-        size_t o = (size_t)ED_KEV * k;
-        if (S->ev_p[o] == i && S->ev_n[k] && S->ev_c[o] != ci && ev_fix_head(S, k)) heap_update(S, k);
+        if (S->ev[k].p[0] == i && S->ev_n[k] && S->ev[k].c[0] != ci && ev_fix_head(S, k)) heap_update(S, k);
     }
 }
 /* Pair times of i (packed state pi = x, v, t0) with the n candidates cand, k shifted by
@@ -288,7 +287,7 @@ void base_scan(Sim *S, int i)
      * horizon (a stale head then falls back on the second entry, or a rescan) */
     double W = S->tcross[i] < S->hor[i] ? S->tcross[i] : S->hor[i];
     int ne = S->ev_n[i];
-    if (ne > 0) { double e2 = S->ev_t[(size_t)ED_KEV * i + (ne >= 2 ? 1 : 0)]; if (e2 < W) W = e2; }
+    if (ne > 0) { double e2 = S->ev[i].t[ne >= 2 ? 1 : 0]; if (e2 < W) W = e2; }
     int ux = S->U[3*i], uz = S->U[3*i+2], lx = S->P.lx, lz = S->P.lz;
     /* bounding box of i's trajectory over the window: a base sphere farther than 1 (with a
      * margin far above round-off) from it cannot be touched before W, so base_event_time would
@@ -335,7 +334,7 @@ void base_scan(Sim *S, int i)
         }
     if (W < S->tcross[i] && W < S->hor[i]) {
         S->hor[i] = W;
-        const double *et = S->ev_t + (size_t)ED_KEV * i;   /* keep only entries inside the horizon */
+        const double *et = S->ev[i].t;   /* keep only entries inside the horizon */
         int n = S->ev_n[i];
         while (n > 0 && et[n - 1] > W) n--;
         S->ev_n[i] = (uint8_t)n;

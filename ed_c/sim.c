@@ -87,9 +87,9 @@ int sim_step(Sim *S, double tlimit)
         if (S->after_event) S->after_event(S, 0, i, -1, S->after_event_ctx);
         return 1;
     }
-    int p = S->ev_p[(size_t)ED_KEV * i];
+    int p = S->ev[i].p[0];
     if (p >= 0) {
-        if (S->cnt[p] != S->ev_c[(size_t)ED_KEV * i]) {   /* partner changed since prediction */
+        if (S->cnt[p] != S->ev[i].c[0]) {   /* partner changed since prediction */
             S->n_invalid++;
             if (!ev_pop_stale(S, i)) { S->n_rescan++; scan_full(S, i); }
             heap_update(S, i);
@@ -232,8 +232,11 @@ int sim_init(Sim *S, const Params *P, char *err, size_t errlen)
     int N = S->N;
     ALLOC(S->x, 3*N); ALLOC(S->v, 3*N); ALLOC(S->t0, N); ALLOC(S->U, 3*N);
     ALLOC(S->cell, N); ALLOC(S->head, S->ncell); ALLOC(S->nbr, (size_t)27 * S->ncell); ALLOC(S->nbw, (size_t)81 * S->ncell); ALLOC(S->img, 3*N); ALLOC(S->next, N); ALLOC(S->prev, N); ALLOC(S->yoff, N);
-    ALLOC(S->tcoll, N); ALLOC(S->tcross, N); ALLOC(S->hor, N); ALLOC(S->ev_t, (size_t)ED_KEV * N);
-    ALLOC(S->ev_p, (size_t)ED_KEV * N); ALLOC(S->ev_c, (size_t)ED_KEV * N); ALLOC(S->ev_n, N); ALLOC(S->cnt, N);
+    ALLOC(S->tcoll, N); ALLOC(S->tcross, N); ALLOC(S->hor, N);
+    S->ev = aligned_alloc(64, sizeof *S->ev * (size_t)(N > 0 ? N : 1));
+    if (!S->ev) goto oom;
+    memset(S->ev, 0, sizeof *S->ev * (size_t)(N > 0 ? N : 1));
+    ALLOC(S->ev_n, N); ALLOC(S->cnt, N);
     ALLOC(S->caxis, N); ALLOC(S->cdir, N); ALLOC(S->heap, 2*N); ALLOC(S->key, N); ALLOC(S->hkey, 2*N);
     ALLOC(S->tlast, N); ALLOC(S->ring_p, (size_t)ED_RING * N); ALLOC(S->ring_t, (size_t)ED_RING * N);
     ALLOC(S->ring_h, N);
@@ -307,7 +310,7 @@ oom:
 void sim_free(Sim *S)
 {
     free(S->x); free(S->v); free(S->t0); free(S->U); free(S->cell); free(S->head); free(S->nbr); free(S->nbw); free(S->img); free(S->next);
-    free(S->prev); free(S->yoff); free(S->tcoll); free(S->tcross); free(S->hor); free(S->ev_t); free(S->ev_p); free(S->ev_c); free(S->ev_n);
+    free(S->prev); free(S->yoff); free(S->tcoll); free(S->tcross); free(S->hor); free(S->ev); free(S->ev_n);
     free(S->cnt); free(S->caxis); free(S->cdir); free(S->heap); free(S->key); free(S->hkey);
     free(S->tlast); free(S->ring_p); free(S->ring_t); free(S->ring_h); free(S->xb); free(S->nl); free(S->nl_n); free(S->nl_mark); free(S->xc); free(S->pk);
     free(S->cm); free(S->cn); free(S->slot);

@@ -8,6 +8,13 @@
 #include "roots.h"
 #include "meas.h"
 
+/* a particle's known collisions: times, partners, partners' counters; one 64-byte line */
+typedef struct {
+    double t[ED_KEV];
+    int32_t p[ED_KEV];
+    uint32_t c[ED_KEV];
+} EvList;
+
 typedef struct Sim {
     Params P;
     int N, nbase;
@@ -53,9 +60,9 @@ typedef struct Sim {
     /* per particle: its ED_KEV earliest known collisions, sorted (partner >= 0 flowing, < 0 base
      * -1-b), with the partner's collision counter at prediction; events at or after hor[i] are
      * not known; tcoll[i] = earliest known (INF if none) */
-    double *tcoll, *tcross, *ev_t, *hor;
-    int32_t *ev_p;
-    uint32_t *ev_c, *cnt;
+    double *tcoll, *tcross, *hor;
+    EvList *ev;
+    uint32_t *cnt;
     uint8_t *ev_n;
     int8_t *caxis, *cdir;
     /* calendar (calendar.h): key[i] = i's next event time; heap/hkey [2N-1] the tournament tree
