@@ -152,7 +152,9 @@ static inline void offer(Sim *S, int i, const int32_t *cand, const double *tt, i
  * scalar pair_event_time (tested against the brute-force search). */
 typedef double vd __attribute__((vector_size(64)));
 typedef long long vl __attribute__((vector_size(64)));
-static inline vd vsel(vl m, vd a, vd b) { return (vd)(((vl)a & m) | ((vl)b & ~m)); }
+/* lane select m ? a : b (a macro: a function passing 64-byte vectors changes the ABI without
+ * AVX-512, which GCC warns about) */
+#define vsel(m, a, b) ((vd)(((vl)(a) & (m)) | ((vl)(b) & ~(m))))
 static void pair_times(const double *PK, const double *pi, const int32_t *cand,
                        double *s0, double *s1, double *s2, int n,
                        const double g[3], int grav, double *tt)

@@ -180,8 +180,8 @@ def test_collapse_stops_with_valid_file(exe, tmp_path):
         assert "collapse" in f.attrs["stop_reason"]
 
 
-def _same_files(a, b):
-    skip = {"wall_seconds"}
+def _same_files(a, b, skip=("wall_seconds",)):
+    skip = set(skip)
     with h5py.File(a, "r") as fa, h5py.File(b, "r") as fb:
         assert set(fa.attrs) - skip == set(fb.attrs) - skip
         for k in fa.attrs:
@@ -223,3 +223,26 @@ def test_resume_after_kill(exe, tmp_path):
     _same_files(full, part)
     r = run(exe, ["--out", str(part), "--resume"])             # nothing left to do
     assert r.returncode == 0 and "already complete" in r.stderr
+
+
+def test_output_does_not_depend_on_vector_width(exe, tmp_path):
+    """The batched pair-time kernel (ed_c/cells.c) runs 8 lanes in whatever vector registers
+    -march gives; built portable (ARCH=, SSE2 only) the program must write the same file bit for
+    bit, event counters included, for the chute and for the box with neighbour lists."""
+    src = tmp_path / "src"
+    src.mkdir()
+    for f in (ROOT / "ed_c").iterdir():
+        if f.suffix in (".c", ".h") or f.name == "Makefile":
+            (src / f.name).write_bytes(f.read_bytes())
+    subprocess.run(["make", "-s", "-C", str(src), "edchute", "ARCH="], check=True)
+    portable = str(src / "edchute")
+    cases = {"chute": ["--t-avg-start", "10", "--t-end", "13", "--checkpoint-every", "5", "--quiet"],
+             "box": ["--geometry", "box", "--n", "1372", "--nu", "0.5", "--e", "0.95",
+                     "--t-avg-start", "1", "--t-end", "3", "--dt-sample", "0.5", "--n-blocks", "2",
+                     "--quiet"]}
+    for name, args in cases.items():
+        a, b = tmp_path / f"{name}_native.h5", tmp_path / f"{name}_portable.h5"
+        for e, out in ((exe, a), (portable, b)):
+            r = run(e, ["--out", str(out)] + args)
+            assert r.returncode == 0, r.stderr
+        _same_files(a, b, skip=("wall_seconds", "git_commit"))     # the copy is not in git
