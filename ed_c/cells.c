@@ -132,14 +132,8 @@ void compute_cross(Sim *S, int i)
 /* offer the pair times tt of i with cand to both partners */
 static inline void offer(Sim *S, int i, const int32_t *cand, const double *tt, int n)
 {
-    const uint32_t ci = S->cnt[i];
-    for (int m = 0; m < n; m++) {
-        int k = cand[m];
-        if (tt[m] != ED_INF) steal(S, i, k, tt[m]);
-        /* k's earliest collision was with i before i's velocity changed: drop it now rather than
-         * when it reaches the top of the heap */
-        if (S->ev[k].p[0] == i && S->ev_n[k] && S->ev[k].c[0] != ci && ev_fix_head(S, k)) heap_update(S, k);
-    }
+    for (int m = 0; m < n; m++)
+        if (tt[m] != ED_INF) steal(S, i, cand[m], tt[m]);
 }
 /* Pair times of i (packed state pi = x, v, t0) with the n candidates cand, k shifted by
  * (s0, s1, s2)[m], into tt[m]; 8 lanes at a time (GCC vector extensions: one AVX-512 register,
@@ -455,6 +449,7 @@ void scan_nl(Sim *S, int i, int fresh_only)
         s0[nn] = e[4*m+1] * L0; s1[nn] = e[4*m+2] * L1; s2[nn] = e[4*m+3] * L2;
         nn++;
     }
+    if (nn == 0) return;
     pair_times(S->pk, S->pk + 8*(size_t)i, cand, s0, s1, s2, nn, no_gravity, 0, tt);  /* box: no gravity */
     offer(S, i, cand, tt, nn);
 }
