@@ -232,8 +232,8 @@ static inline __attribute__((always_inline)) void scan_cells_g(Sim *S, int i, co
                                                                 const int8_t *wraps, int ncell, int grav,
                                                                 const int cap)
 {
-    int32_t cand[CAND_MAX + 32];
-    uint8_t cq[CAND_MAX + 32];
+    int32_t cand[CAND_MAX];
+    uint8_t cq[CAND_MAX];
     double tt[CAND_MAX], s0[CAND_MAX], s1[CAND_MAX], s2[CAND_MAX];
     int w[27][3];
     const int32_t *mi = S->img + 3*i, *IMG = S->img, *CM = S->cm, *CN = S->cn;
