@@ -143,8 +143,9 @@ def section_ke(particles: Sequence[Profile], out: str, tol: float) -> Section:
         a = p.attrs
         t0, t1 = judged_window(t, float(a.get("t_start", 0.0)), a.get("t_avg_start"), a.get("t_end"))
         c = classify(t, ke, t0, t1, tol=tol)
+        stop = str(a.get("stop_reason", "")).strip()
         rows.append([p.label, os.path.basename(p.path), c.verdict, c.t0, c.t1, c.ke_mean, c.slope,
-                     c.slope_err, c.relative_change, c.ke_final])
+                     c.slope_err, c.relative_change, c.ke_final, stop or "—"])
     ax.set_xlabel("t  [√(d/g)]")
     ax.set_ylabel("KE per particle  [mgd]")
     ax.legend(fontsize=7)
@@ -153,7 +154,11 @@ def section_ke(particles: Sequence[Profile], out: str, tol: float) -> Section:
     s.para(f"Criterion: least-squares line KE = a + b t over the judged window (the averaging window, "
            f"else the second half after t_start); R = b·(window)/⟨KE⟩. Stopping if R < −{tol} or final "
            f"KE < 1e-3; accelerating if R > {tol}; steady otherwise.")
-    s.table(("run", "file", "verdict", "t0", "t1", "⟨KE⟩", "dKE/dt", "± (std. err.)", "R", "final KE"), rows)
+    s.table(("run", "file", "verdict", "t0", "t1", "⟨KE⟩", "dKE/dt", "± (std. err.)", "R", "final KE",
+             "stopped by the program"), rows)
+    if any(r[-1] != "—" for r in rows):
+        s.para("A run stopped by the program (e.g. inelastic collapse, docs/data-format.md §3) is judged on "
+               "the part it ran: when that ends before the averaging window, on the second half after t_start.")
     return s
 
 
@@ -483,7 +488,9 @@ def build_report(paths: Sequence[str], out_dir: str, msd_window: tuple[float, fl
     profiles = distinct_labels([read_profile(p) for p in paths])
     boxes = [p for p in profiles if p.attrs.get("geometry") == "box"]
     profiles = [p for p in profiles if p.attrs.get("geometry") != "box"]
-    particles = [p for p in profiles if p.model in ("hard", "soft")]
+    runs = [p for p in profiles if p.model in ("hard", "soft")]
+    particles = [p for p in runs if p.groups]          # runs stopped before averaging: Fig. 4 only
+    stopped = [p for p in runs if not p.groups]
     continua = [p for p in profiles if p.model == "continuum"]
     parent = os.path.dirname(os.path.abspath(out_dir))
     if not os.path.isdir(parent):
@@ -496,7 +503,7 @@ def build_report(paths: Sequence[str], out_dir: str, msd_window: tuple[float, fl
         raise AnalysisError(f"{out_dir}: cannot write ({exc.strerror})") from None
     try:
         closures, balances, why = load_continuum()
-        secs = [section_ke(particles, tmp, tol), section_contacts(particles, tmp)]
+        secs = [section_ke(runs, tmp, tol), section_contacts(particles, tmp)]
         secs += section_profiles(particles, continua, tmp)
         secs.append(section_balances(particles, tmp, balances, why))
         secs.append(section_closures(particles, tmp, closures, why))
@@ -505,6 +512,9 @@ def build_report(paths: Sequence[str], out_dir: str, msd_window: tuple[float, fl
         extra = ""
         if boxes:
             extra = f'<p class="note">{len(boxes)} box-mode file(s) ignored: {html.escape(_names(boxes))}</p>'
+        if stopped:
+            extra += (f'<p class="note">{len(stopped)} run(s) stopped before their averaging window and have no '
+                      f'profiles; they appear only in Fig. 4: {html.escape(_names(stopped))}</p>')
         page = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>bumpychute validation report</title>"
                 f"<style>{CSS}</style></head><body><h1>bumpychute validation report</h1>"
                 f"<p>Written by bumpychute analysis report {__version__}, code version {html.escape(git_commit())}; "

@@ -193,7 +193,7 @@ def read_profile(path: str | os.PathLike) -> Profile:
         model = attrs.get("model")
         if model not in MODELS:
             raise AnalysisError(f"{path}: model {model!r} is not one of {', '.join(MODELS)}")
-        if "profiles" not in f and attrs.get("geometry") != "box":
+        if "profiles" not in f and attrs.get("geometry") != "box" and not stopped_early(attrs):
             kind = "a soft run file, not a profile file" if "snapshots" in f else "no /profiles group"
             raise AnalysisError(f"{path}: {kind}")
         groups: dict[str, ProfileGroup] = {}
@@ -208,9 +208,20 @@ def read_profile(path: str | os.PathLike) -> Profile:
     return prof
 
 
+def stopped_early(attrs: dict) -> bool:
+    """A particle run stopped (e.g. by inelastic collapse) before its first averaging block was
+    complete: docs/data-format.md section 3 lets such a file hold /timeseries without /profiles."""
+    return (attrs.get("model") in ("hard", "soft") and not attrs.get("complete")
+            and bool(str(attrs.get("stop_reason", "")).strip()))
+
+
 def check_profile(prof: Profile) -> None:
     """Contract checks a reader relies on: required datasets present with consistent shapes."""
     if prof.attrs.get("geometry") == "box":
+        return
+    if not prof.groups and stopped_early(prof.attrs):
+        if "t" not in prof.timeseries or "ke_per_particle" not in prof.timeseries:
+            raise AnalysisError(f"{prof.path}: stopped early and has neither /profiles nor /timeseries")
         return
     if "fine" not in prof.groups:
         raise AnalysisError(f"{prof.path}: missing /profiles/fine")

@@ -79,3 +79,46 @@ def test_inputs_sharing_a_label_are_told_apart():
     assert len(set(labels)) == 4
     assert labels[0] == "hard θ=14°" and labels[1] == "hard θ=14.5° (b.h5)"
     assert labels[3] == "soft k=2e+05"
+
+
+def _stopped_copy(src: Path, dst: Path, reason: str = "inelastic collapse at t=3 (test)") -> Path:
+    """A hard run stopped before its averaging window: /timeseries but no /profiles."""
+    import shutil
+
+    import h5py
+
+    shutil.copy(src, dst)
+    with h5py.File(dst, "r+") as f:
+        del f["profiles"]
+        f.attrs["complete"] = 0
+        f.attrs["stop_reason"] = reason
+    return dst
+
+
+def test_run_stopped_before_averaging_appears_in_fig04_only(fixtures, tmp_path):
+    import h5py
+
+    from analysis.errors import AnalysisError
+    from analysis.schema import read_profile
+
+    hard = next(p for p in fixtures if h5py.File(p, "r").attrs["model"] == "hard")
+    stopped = _stopped_copy(hard, tmp_path / "stopped.h5")
+    prof = read_profile(stopped)
+    assert prof.groups == {} and "ke_per_particle" in prof.timeseries
+    out = tmp_path / "rep3"
+    build_report([str(hard), str(stopped)], str(out), (0.2, 1.0))
+    html = (out / "index.html").read_text(encoding="utf-8")
+    secs = sections(html)
+    assert "stopped.h5" in secs["fig04_ke"] and "inelastic collapse at t=3 (test)" in secs["fig04_ke"]
+    assert "stopped.h5" not in secs["fig06_vx"]
+    assert "1 run(s) stopped before their averaging window" in html
+    # without a stop reason, a file with no /profiles is still refused, as is one with nothing
+    with h5py.File(stopped, "r+") as f:
+        f.attrs["stop_reason"] = ""
+    with pytest.raises(AnalysisError, match="no /profiles group"):
+        read_profile(stopped)
+    with h5py.File(stopped, "r+") as f:
+        f.attrs["stop_reason"] = "signal"
+        del f["timeseries"]
+    with pytest.raises(AnalysisError, match="neither /profiles nor /timeseries"):
+        read_profile(stopped)

@@ -9,7 +9,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=.venv/bin/python
 OUT=${STUDY_OUT:-out/study}
-T_AVG=${STUDY_T_AVG:-100}; T_END=${STUDY_T_END:-300}
+# hard runs average over [40, 100] (the demo's window): below 15 deg most realisations freeze
+# their bottom layer and are stopped by inelastic collapse between t = 30 and 140 (README
+# findings), so the paper's [100, ...] window would leave most of the sweep without profiles
+T_AVG=${STUDY_T_AVG:-40}; T_END=${STUDY_T_END:-100}
 SOFT_T_AVG=${STUDY_SOFT_T_AVG:-100}; SOFT_T_END=${STUDY_SOFT_T_END:-200}
 THETAS=${STUDY_THETAS:-"12 12.5 13 13.5 14 14.5 15"}
 KS=${STUDY_KS:-"2e4 2e5 2e6"}
@@ -45,7 +48,8 @@ for c in jr85 jenkins2007 gd99; do
 done
 
 step "reports"
-$PY -m analysis report "$OUT"/hard/hard_theta*.h5 -o "$OUT/report_theta_sweep"
+# shellcheck disable=SC2046
+$PY -m analysis report $(printf '%s\n' "$OUT"/hard/hard_theta*.h5 | sort -V) -o "$OUT/report_theta_sweep"
 $PY -m analysis report "$OUT/hard/hard_theta14.5.h5" "$OUT"/soft/prof_k*.h5 \
   "$OUT"/continuum/*.h5 -o "$OUT/report"
 step "done"
