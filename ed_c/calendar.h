@@ -100,6 +100,21 @@ static inline int ev_fix_head(Sim *S, int i)
     return ev_pop_stale(S, i);
 }
 
+/* After i collided: the spheres whose earliest known collision was with i, predicted before i's
+ * velocity changed, hold a stale head; drop it now (if a usable entry follows) rather than when
+ * it reaches the top of the calendar.  Only i's former partners (old, its list before the
+ * collision) are checked: they are nearly all such spheres, any other is caught at the top, and
+ * the scans need not load every neighbour's list. */
+static inline void ev_fix_partners(Sim *S, int i, const EvList *old, int nold)
+{
+    for (int m = 0; m < nold; m++) {
+        int k = old->p[m];
+        if (k < 0) continue;
+        if (S->ev[k].p[0] == i && S->ev_n[k] && S->ev[k].c[0] != S->cnt[i] && ev_fix_head(S, k))
+            heap_update(S, k);
+    }
+}
+
 /* a predicted pair time t of (i, k), offered to both partners ("stealing") */
 static inline void steal(Sim *S, int i, int k, double t)
 {

@@ -46,20 +46,6 @@ void sim_advance(Sim *S, int i, double t)
 /* ---------------- stepping ---------------- */
 double sim_next_time(const Sim *S) { return S->hn > 0 ? S->hkey[0] : ED_INF; }
 
-/* The spheres whose earliest known collision was with i, predicted before i's velocity changed,
- * hold a stale head: drop it now (if a usable entry follows) rather than when it reaches the top
- * of the calendar.  Only i's former partners are checked (they are nearly all such spheres; any
- * other is caught at the top), so the scans need not load every neighbour's list. */
-static void fix_stale_heads(Sim *S, int i, const EvList *old, int nold)
-{
-    for (int m = 0; m < nold; m++) {
-        int k = old->p[m];
-        if (k < 0) continue;
-        if (S->ev[k].p[0] == i && S->ev_n[k] && S->ev[k].c[0] != S->cnt[i] && ev_fix_head(S, k))
-            heap_update(S, k);
-    }
-}
-
 static void after_collision(Sim *S, int i, int j)
 {
     const EvList oi = S->ev[i];
@@ -72,8 +58,8 @@ static void after_collision(Sim *S, int i, int j)
     scan_full(S, i);
     heap_update(S, i);
     if (j >= 0) { scan_full(S, j); heap_update(S, j); }
-    fix_stale_heads(S, i, &oi, ni);
-    if (j >= 0) fix_stale_heads(S, j, &oj, nj);
+    ev_fix_partners(S, i, &oi, ni);
+    if (j >= 0) ev_fix_partners(S, j, &oj, nj);
 }
 
 int sim_step(Sim *S, double tlimit)
