@@ -11,33 +11,22 @@
 
 /* ---------------- attributes ---------------- */
 static void attr_del(hid_t loc, const char *name) { if (H5Aexists(loc, name) > 0) H5Adelete(loc, name); }
-static int attr_d(hid_t loc, const char *name, double v)
+/* one scalar attribute (replacing any old one) of file type ft from *v in memory type mt */
+static int attr_scalar(hid_t loc, const char *name, hid_t ft, hid_t mt, const void *v)
 {
     attr_del(loc, name);
-    hid_t sp = H5Screate(H5S_SCALAR), a = H5Acreate2(loc, name, H5T_IEEE_F64LE, sp, H5P_DEFAULT, H5P_DEFAULT);
-    herr_t r = a < 0 ? -1 : H5Awrite(a, H5T_NATIVE_DOUBLE, &v);
+    hid_t sp = H5Screate(H5S_SCALAR), a = H5Acreate2(loc, name, ft, sp, H5P_DEFAULT, H5P_DEFAULT);
+    herr_t r = a < 0 ? -1 : H5Awrite(a, mt, v);
     if (a >= 0) H5Aclose(a);
     H5Sclose(sp);
     return r < 0 ? -1 : 0;
 }
-static int attr_i(hid_t loc, const char *name, int64_t v)
-{
-    attr_del(loc, name);
-    hid_t sp = H5Screate(H5S_SCALAR), a = H5Acreate2(loc, name, H5T_STD_I64LE, sp, H5P_DEFAULT, H5P_DEFAULT);
-    herr_t r = a < 0 ? -1 : H5Awrite(a, H5T_NATIVE_INT64, &v);
-    if (a >= 0) H5Aclose(a);
-    H5Sclose(sp);
-    return r < 0 ? -1 : 0;
-}
+static int attr_d(hid_t loc, const char *name, double v) { return attr_scalar(loc, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &v); }
+static int attr_i(hid_t loc, const char *name, int64_t v) { return attr_scalar(loc, name, H5T_STD_I64LE, H5T_NATIVE_INT64, &v); }
 static int attr_b(hid_t loc, const char *name, int v)
 {
-    attr_del(loc, name);
     int8_t b = (int8_t)(v != 0);
-    hid_t sp = H5Screate(H5S_SCALAR), a = H5Acreate2(loc, name, H5T_STD_I8LE, sp, H5P_DEFAULT, H5P_DEFAULT);
-    herr_t r = a < 0 ? -1 : H5Awrite(a, H5T_NATIVE_INT8, &b);
-    if (a >= 0) H5Aclose(a);
-    H5Sclose(sp);
-    return r < 0 ? -1 : 0;
+    return attr_scalar(loc, name, H5T_STD_I8LE, H5T_NATIVE_INT8, &b);
 }
 static int attr_s(hid_t loc, const char *name, const char *s)
 {
