@@ -52,9 +52,14 @@ static inline int ev_insert(Sim *S, int i, double t, int32_t p, uint32_t c)
     EvList *L = S->ev + i;
     double *et = L->t;
     int n = S->ev_n[i];
-    if (n == ED_KEV && !(t < et[n - 1])) { S->hor[i] = t; return 0; }   /* not kept: bounds what is known */
     int32_t *ep = L->p;
     uint32_t *ec = L->c;
+    if (n == ED_KEV && !(t < et[n - 1])) {          /* not kept: bounds what is known ... */
+        if (t == et[n - 1])                         /* ... unless it is a kept entry offered again */
+            for (int m = 0; m < n; m++) if (et[m] == t && ep[m] == p) return 0;
+        S->hor[i] = t;
+        return 0;
+    }
     for (int m = 0; m < n; m++) if (et[m] == t && ep[m] == p) return 0;   /* already known */
     if (n == ED_KEV) {
         if (et[n - 1] < S->hor[i]) S->hor[i] = et[n - 1];                 /* the dropped entry */

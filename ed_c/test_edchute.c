@@ -3,6 +3,7 @@
 #include "sim.h"
 #include "cells.h"
 #include "collide.h"
+#include "calendar.h"
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -489,6 +490,80 @@ static void test_exit(void)
     printf("cell exits: 400000 parabola cases, %d bad\n", bad);
 }
 
+/* ======================= 7. event calendar against brute force ======================= */
+/* The tournament tree's root is the particle with the smallest key after any sequence of key
+ * increases and decreases (both through heap_update and through steal's direct replay); a
+ * particle's known-collision line holds the ED_KEV earliest offered times and its horizon the
+ * earliest one dropped, whatever the insertion order. */
+static void test_calendar(void)
+{
+    const int sizes[] = { 1, 2, 3, 7, 64, 972, 1373 };
+    int bad_root = 0, bad_list = 0, checks = 0;
+    srand(11);
+    for (size_t z = 0; z < sizeof sizes / sizeof *sizes; z++) {
+        int n = sizes[z];
+        Sim S;
+        memset(&S, 0, sizeof S);
+        S.N = n;
+        S.key = calloc((size_t)n, sizeof *S.key); S.tcoll = calloc((size_t)n, sizeof *S.tcoll);
+        S.tcross = calloc((size_t)n, sizeof *S.tcross);
+        S.heap = calloc((size_t)2 * n, sizeof *S.heap); S.hkey = calloc((size_t)2 * n, sizeof *S.hkey);
+        if (!S.key || !S.tcoll || !S.tcross || !S.heap || !S.hkey) { CHECK(0, "out of memory"); return; }
+        for (int i = 0; i < n; i++) {
+            S.tcoll[i] = urand() < 0.1 ? ED_INF : urand(); S.tcross[i] = urand();
+            S.key[i] = S.tcoll[i] < S.tcross[i] ? S.tcoll[i] : S.tcross[i];
+        }
+        heap_build(&S);
+        S.heap_live = 1;
+        int steps = quick ? 20000 : 200000;
+        for (int it = 0; it < steps; it++) {
+            int i = (int)(urand() * n);
+            if (i >= n) i = n - 1;
+            double u = urand();
+            if (u < 0.45) S.tcoll[i] = u < 0.05 ? ED_INF : S.key[i] + urand();    /* mostly later */
+            else if (u < 0.9) S.tcross[i] = urand() * 2.0;
+            else S.tcoll[i] = urand() * 0.5;
+            if (u < 0.95) heap_update(&S, i);
+            else if (S.tcoll[i] < S.key[i]) { S.key[i] = S.tcoll[i]; tree_replay(&S, i, S.key[i]); }   /* as steal() */
+            else heap_update(&S, i);
+            double m = ED_INF;
+            for (int k = 0; k < n; k++) if (S.key[k] < m) m = S.key[k];
+            int r = S.heap[0];
+            checks++;
+            if (!(r >= 0 && r < n && S.key[r] == m && S.hkey[0] == m)) bad_root++;
+        }
+        free(S.key); free(S.tcoll); free(S.tcross); free(S.heap); free(S.hkey);
+    }
+    /* known-collision line: offers in random order against the sorted reference */
+    Sim S;
+    memset(&S, 0, sizeof S);
+    S.N = 1;
+    EvList line;
+    uint8_t nev = 0;
+    double hor = ED_INF, tcoll = ED_INF;
+    uint32_t cnt = 0;
+    S.ev = &line; S.ev_n = &nev; S.hor = &hor; S.tcoll = &tcoll; S.cnt = &cnt;
+    for (int it = 0; it < (quick ? 2000 : 20000); it++) {
+        ev_clear(&S, 0);
+        int m = 1 + (int)(urand() * 12);
+        double t[16];
+        for (int q = 0; q < m; q++) {
+            t[q] = urand();
+            ev_insert(&S, 0, t[q], q, (uint32_t)q);
+            if (urand() < 0.2) ev_insert(&S, 0, t[q], q, (uint32_t)q);      /* duplicates are ignored */
+        }
+        for (int a = 1; a < m; a++) for (int b = a; b > 0 && t[b - 1] > t[b]; b--) { double x = t[b]; t[b] = t[b - 1]; t[b - 1] = x; }
+        int keep = m < ED_KEV ? m : ED_KEV, ok = nev == keep;
+        for (int q = 0; ok && q < keep; q++) ok = line.t[q] == t[q] && line.c[q] == (uint32_t)line.p[q];
+        ok = ok && hor == (m > ED_KEV ? t[ED_KEV] : ED_INF) && tcoll == t[0];
+        if (!ok) bad_list++;
+    }
+    CHECK(bad_root == 0, "%d of %d tournament-tree roots are not the smallest key", bad_root, checks);
+    CHECK(bad_list == 0, "%d known-collision lines differ from the sorted reference", bad_list);
+    printf("calendar: %d random re-keyings over N = 1 ... 1373, root = argmin every time: %s; "
+           "known-collision lines: %d bad\n", checks, bad_root ? "NO" : "yes", bad_list);
+}
+
 int main(int argc, char **argv)
 {
     setvbuf(stdout, NULL, _IOLBF, 0);
@@ -498,6 +573,7 @@ int main(int argc, char **argv)
     printf("edchute C tests%s\n", quick ? " (quick, sanitizer build)" : "");
 #define RUN(name) if (!only || !strcmp(only, #name)) test_##name()
     RUN(exit);
+    RUN(calendar);
     RUN(quartic);
     RUN(accumulators);
     RUN(bruteforce);
