@@ -48,6 +48,7 @@ def test_resume_after_kill_gives_the_same_frames(tmp_path):
     p.wait()
     killed = read(cut_path)  # readable after the kill
     assert not killed["complete"] and 10 <= len(killed["t"]) < len(ref["t"])
+    assert os.path.exists(str(cut_path) + ".ckpt.h5")     # the copy kept by the checkpoint
 
     r = run_yade(CHUTE, ["--out", str(cut_path), "--resume"], timeout=180)
     assert r.returncode == 0, r.stderr
@@ -59,6 +60,7 @@ def test_resume_after_kill_gives_the_same_frames(tmp_path):
     assert np.allclose(res["pos"], ref["pos"], atol=1e-9)
     assert np.array_equal(res["off"], ref["off"])
     assert not os.path.exists(str(cut_path) + ".ckpt.yade.gz")
+    assert not os.path.exists(str(cut_path) + ".ckpt.h5")
 
     # resuming a complete run changes nothing
     r = run_yade(CHUTE, ["--out", str(cut_path), "--resume"], timeout=60)

@@ -197,3 +197,37 @@ def test_appends_do_not_leak_file_space(tmp_path):
                               rng.random((n_flow, 3)), contacts)
     # measured: 1.4x with the persistent free-space manager, 5.2x without it
     assert os.path.getsize(p) < 2.0 * _stored_bytes(p)
+
+
+def test_checkpoint_copy_restores_a_damaged_file(tmp_path):
+    """A kill during a write can leave the run file unreadable; the copy kept at the checkpoint
+    is put back and trimmed to the checkpoint's rows, while a readable file is left alone."""
+    import os
+    import run_file
+    p = str(tmp_path / "r.h5")
+    run_file.create(p, {"k": 1.0}, np.zeros((4, 3)), n_flow=3)
+
+    def frame(f, nc):
+        run_file.append_series(p, 0.5 * f, 1.0 + f, nc)
+        run_file.append_frame(p, 0.1 * f, np.full((3, 3), f), np.zeros((3, 3)), np.zeros((3, 3)),
+                              _contacts(nc))
+    frame(0, 2)
+    frame(1, 3)
+    run_file.save_copy(p)                      # the checkpoint: 2 frames, 5 contacts
+    ck = run_file.counts(p)
+    frame(2, 4)
+    assert not run_file.restore_if_unreadable(p)          # readable: untouched
+    assert run_file.counts(p)["n_frames"] == 3
+    with open(p, "r+b") as f:                  # damage: HDF5 superblock and root metadata gone
+        f.write(b"\0" * 4096)
+    assert not run_file.readable(p)
+    assert run_file.restore_if_unreadable(p)
+    run_file.truncate(p, **ck)
+    assert run_file.counts(p) == {"n_series": 2, "n_frames": 2, "n_contacts": 5}
+    with h5py.File(p, "r") as f:
+        assert list(f["snapshots/pos"][:, 0, 0]) == [0.0, 1.0]
+    run_file.remove_copy(p)
+    assert not os.path.exists(run_file.copy_path(p))
+    with open(p, "r+b") as f:                  # no copy: nothing to restore
+        f.write(b"\0" * 4096)
+    assert not run_file.restore_if_unreadable(p)

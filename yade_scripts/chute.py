@@ -188,7 +188,10 @@ class Chute:
     # ---- checkpoint / resume ----
     def checkpoint(self) -> None:
         """O.save at the start of an iteration, with the run-file row counts it corresponds to;
-        written under a temporary name and renamed so a kill never leaves half a checkpoint."""
+        written under a temporary name and renamed so a kill never leaves half a checkpoint.
+        The run file's copy is taken first: if the kill falls between the two, the copy has at
+        least the rows the previous checkpoint refers to."""
+        run_file.save_copy(self.out)
         c = run_file.counts(self.out)
         for k, v in c.items():
             self.O.tags["bumpychute_" + k] = str(v)
@@ -230,6 +233,7 @@ class Chute:
                            complete=True)
         if os.path.exists(checkpoint_path(self.out)):
             os.remove(checkpoint_path(self.out))
+        run_file.remove_copy(self.out)
         sys.stderr.write(f"{run_options.PROG}: done: {self.out} ({O.iter} steps, {wall:.1f} s wall, "
                          f"{100 * exp / max(wall, 1e-9):.2f} % in sampling/export)\n")
         return 0
@@ -237,6 +241,9 @@ class Chute:
 
 def options_from_file(ns):
     """--resume: physics and protocol come from the run file, not the command line."""
+    if run_file.restore_if_unreadable(ns.out):
+        sys.stderr.write(f"{run_options.PROG}: {ns.out} was unreadable; restored the copy kept by the last "
+                         f"checkpoint ({run_file.copy_path(ns.out)})\n")
     try:
         attrs = run_file.read_attrs(ns.out)
     except OSError as ex:

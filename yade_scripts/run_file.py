@@ -2,10 +2,14 @@
 
 Every call opens and closes the file (without HDF5's file lock), so a run killed between calls leaves a file that HDF5
 can read (with `complete` false); the file is extended incrementally with gzip+shuffle chunks.
+A kill during a write itself can still damage the file, so each checkpoint also keeps a copy
+(`save_copy`, FILE.ckpt.h5) that `restore_if_unreadable` puts back before a resume.
 Pure h5py/numpy, importable without YADE.
 """
 from __future__ import annotations
 
+import os
+import shutil
 from typing import Mapping
 
 import h5py
@@ -114,6 +118,44 @@ def truncate(path: str, n_series: int, n_frames: int, n_contacts: int) -> None:
         for name in CONTACT_FIELDS:
             f["contacts"][name].resize(n_contacts, axis=0)
         f.attrs["complete"] = np.bool_(False)
+
+
+def copy_path(path: str) -> str:
+    return path + ".ckpt.h5"
+
+
+def save_copy(path: str) -> None:
+    """Copy the (closed, consistent) run file next to it, atomically: the state a checkpoint
+    taken right after this refers to."""
+    tmp = path + ".ckpt-tmp.h5"
+    shutil.copyfile(path, tmp)
+    os.replace(tmp, copy_path(path))
+
+
+def readable(path: str) -> bool:
+    try:
+        counts(path)
+        read_attrs(path)
+        return True
+    except (OSError, KeyError):
+        return False
+
+
+def restore_if_unreadable(path: str) -> bool:
+    """Before a resume: if the run file cannot be read (a kill during a write), put back the copy
+    the last checkpoint kept; returns True if it did.  Rows after the checkpoint are trimmed by
+    truncate() as usual."""
+    if readable(path) or not os.path.isfile(copy_path(path)):
+        return False
+    tmp = path + ".ckpt-tmp.h5"
+    shutil.copyfile(copy_path(path), tmp)
+    os.replace(tmp, path)
+    return True
+
+
+def remove_copy(path: str) -> None:
+    if os.path.exists(copy_path(path)):
+        os.remove(copy_path(path))
 
 
 def read_attrs(path: str) -> dict[str, object]:

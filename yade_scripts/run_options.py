@@ -31,7 +31,9 @@ Samples are taken inside a step after the forces and before the integrator: posi
 velocities the leapfrog v(t - dt/2) the forces were computed from, so Eq. 5 holds exactly
 between the exported overlap, vn and force; times are YADE's O.time, within dt/2 of nominal.
 For pairs, i is YADE's body 1 of the interaction.  While running, the checkpoint
-FILE.ckpt.yade.gz (YADE O.save) sits next to the run file; it is removed on completion.
+FILE.ckpt.yade.gz (YADE O.save) and a copy of the run file as it was then, FILE.ckpt.h5, sit
+next to the run file (--resume puts the copy back if a kill during a write left the run file
+unreadable); both are removed on completion.
 exit status: 0 done, 2 bad input (one line on stderr, no file written), 3 the run was stopped
 by a state check (non-finite velocity, overlap > 0.05, sphere near the cell top; the file stays
 readable with complete = false).
