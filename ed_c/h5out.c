@@ -200,7 +200,7 @@ static int write_attrs(hid_t f, Run *R)
                 | attr_d(f, "collisions_per_particle_per_time", 2.0 * M->box_ncoll / (S->N * win));
         }
     }
-    if (R->stop_reason[0]) rc |= attr_s(f, "stop_reason", R->stop_reason);
+    rc |= attr_s(f, "stop_reason", R->stop_reason);        /* "" unless stopped (docs §3) */
     rc |= attr_b(f, "complete", R->complete);
     return rc;
 }

@@ -98,6 +98,7 @@ def test_schema(short_run):
             assert a in f.attrs, a
         assert f.attrs["model"] == "hard" and f.attrs["schema_version"] == 1
         assert bool(f.attrs["complete"]) and f.attrs["geometry"] == "chute"
+        assert f.attrs["stop_reason"] == ""                      # written, empty, when not stopped
         N = int(f.attrs["n_flow"])
         assert N == 9 * 9 * 4 and f.attrs["holdup"] == pytest.approx(N / 100)
         assert f.attrs["n_collisions"] > 0 and 0 <= f.attrs["n_tc_elastic"] <= f.attrs["n_collisions"]
