@@ -107,6 +107,7 @@ static int put_q(hid_t g, hid_t gb, const char *name, const double *blk, int nb,
 {
     size_t m = (size_t)ny * comp;
     double *mean = malloc(m * sizeof(double)), *err = malloc(m * sizeof(double));
+    if (!mean || !err) { free(mean); free(err); return -1; }
     for (size_t k = 0; k < m; k++) {
         double s = 0, s2 = 0;
         int c = 0;
@@ -132,7 +133,7 @@ static int write_profiles(hid_t f, Run *R)
     int rc = 0;
     for (int res = 0; res < 2; res++) {
         Prof P;
-        prof_compute(S, res == 0 ? 1 : 10, R->nb_done, &P);
+        if (prof_compute(S, res == 0 ? 1 : 10, R->nb_done, &P)) { rc = -1; break; }
         hid_t g = group(gp, res == 0 ? "fine" : "coarse"), gb = group(g, "blocks");
         rc |= attr_d(g, "dy", P.dy) | attr_i(g, "n_blocks", P.nb) | attr_s(g, "kind", "strip")
             | attr_d(g, "y_top", S->M.y_top) | attr_i(g, "n_blocks_done", R->nb_done);
@@ -141,6 +142,7 @@ static int write_profiles(hid_t f, Run *R)
         int nb = P.nb, ny = P.ny;
         size_t n1 = (size_t)nb * ny;
         double *vx = malloc(n1 * sizeof(double));
+        if (!vx) { rc = -1; H5Gclose(gb); H5Gclose(g); prof_free(&P); break; }
         for (size_t k = 0; k < n1; k++) vx[k] = P.v[3 * k];
         rc |= put_q(g, gb, "n", P.n, nb, ny, 1, 0);
         rc |= put_q(g, gb, "nu", P.nu, nb, ny, 1, 0);
@@ -243,6 +245,11 @@ int h5_flush(Run *R, char *err, size_t errlen)
     hsize_t n = (hsize_t)R->ts_n;
     double *col = malloc((n ? n : 1) * sizeof(double));
     int64_t *icol = malloc((n ? n : 1) * sizeof(int64_t));
+    if (!col || !icol) {
+        free(col); free(icol); H5Gclose(gt); H5Gclose(gd); H5Fclose(f);
+        snprintf(err, errlen, "out of memory writing %s", R->S.P.out);
+        return -1;
+    }
     const char *dn[3] = {"t", "ke_per_particle", "T"};
     for (int c = 0; c < 3; c++) {
         for (hsize_t k = 0; k < n; k++) col[k] = R->ts_d[3 * k + c];

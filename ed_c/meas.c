@@ -139,7 +139,7 @@ void prof_free(Prof *R)
     for (size_t k = 0; k < sizeof f / sizeof f[0]; k++) { free(*f[k]); *f[k] = NULL; }
 }
 
-void prof_compute(const Sim *S, int group, int nb_done, Prof *R)
+int prof_compute(const Sim *S, int group, int nb_done, Prof *R)
 {
     const Meas *M = &S->M;
     int ny = M->nf / group, nb = M->nb;
@@ -155,6 +155,11 @@ void prof_compute(const Sim *S, int group, int nb_done, Prof *R)
     double V = M->area * R->dy;
     double *sum = malloc((size_t)ny * A_K * sizeof(double));
     int *has = malloc((size_t)ny * sizeof(int));
+    double *all[] = { R->y, R->n, R->nu, R->v, R->T, R->ss, R->sc, R->sg, R->P, R->txy, R->qs, R->qc,
+                      R->q, R->qy, R->gam, sum };
+    int oom = !has;
+    for (size_t k = 0; k < sizeof all / sizeof all[0]; k++) oom |= !all[k];
+    if (oom) { free(sum); free(has); prof_free(R); return -1; }
     for (int b = 0; b < nb; b++) {
         size_t o = (size_t)b * ny;
         if (b >= nb_done || M->nsamp[b] == 0) {
@@ -222,4 +227,5 @@ void prof_compute(const Sim *S, int group, int nb_done, Prof *R)
         }
     }
     free(sum); free(has);
+    return 0;
 }

@@ -36,7 +36,7 @@ typedef struct Prof {
     /* block values [nb][ny][comp] */
     double *n, *nu, *v, *T, *ss, *sc, *sg, *P, *txy, *qs, *qc, *q, *qy, *gam;
 } Prof;
-void prof_compute(const Sim *S, int group, int nb_done, Prof *R);
+int  prof_compute(const Sim *S, int group, int nb_done, Prof *R);   /* -1: out of memory */
 void prof_free(Prof *R);
 
 #endif

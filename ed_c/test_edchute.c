@@ -459,8 +459,7 @@ static void test_accumulators(void)
     /* profiles: contact stress per strip volume and block duration; coarse = union of fine */
     Prof F, C;
     S.M.nsamp[0] = S.M.nsamp[1] = 1;
-    prof_compute(&S, 1, 2, &F);
-    prof_compute(&S, 10, 2, &C);
+    CHECK(prof_compute(&S, 1, 2, &F) == 0 && prof_compute(&S, 10, 2, &C) == 0, "profiles: out of memory");
     double Vf = 16 * 0.1, Vc = 16 * 1.0, tb = 5.0;
     CHECK(fabs(F.sc[9 * 10 + 4] - 0.25 * bd[1] * 0.4 / (Vf * tb)) < 1e-13, "fine sigma_c_yy strip 10");
     CHECK(fabs(C.sc[9 * 0 + 4] - 0.25 * bd[1] * 0.4 / (Vc * tb)) < 1e-13 && fabs(C.sc[9 * 1 + 4] - 0.75 * bd[1] * 0.4 / (Vc * tb)) < 1e-13,
