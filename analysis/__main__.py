@@ -7,12 +7,14 @@ import argparse
 import os
 import sys
 
+from contract.profile_file import SCHEMA_VERSION, ProfileFileError
+
 from .errors import AnalysisError
 
 UNITS = ("Units are the paper's (Tripathi & Khakhar 2010, Table I): m = d = g = 1, so lengths in "
          "particle diameters d, times in √(d/g), velocities in √(gd), stresses in mg/d², heat flux "
          "in m g^{3/2} d^{-3/2}, dissipation in m g^{3/2} d^{-5/2}, k in mg/d. Files follow "
-         "docs/data-format.md (schema_version 1).")
+         f"docs/data-format.md (schema_version {SCHEMA_VERSION}).")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -27,6 +29,8 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("--n-blocks", type=int, default=5, help="time blocks for the standard errors (default 5)")
     pr.add_argument("--y-top", type=float, default=None,
                     help="top of the strips in d, an integer (default ceil(2.5·layers))")
+    from .window_cli import add_parser as add_window
+    add_window(sub)
     rp = sub.add_parser("report", help="profile files → REPORT_DIR/index.html + PNG figures",
                         description="Validation report from any mix of hard, soft and continuum "
                         "profile files: Figs. 4–17 of the paper where inputs exist, each with numbers "
@@ -35,14 +39,23 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("-o", "--output", required=True, help="report directory (replaced when complete)")
     rp.add_argument("--msd-fit-window", type=float, nargs=2, default=(1.0, 5.0), metavar=("T_MIN", "T_MAX"),
                     help="lag window in √(d/g) for D_yy = ½ slope of the MSD (default 1 5)")
-    rp.add_argument("--steady-tol", type=float, default=0.1,
-                    help="relative KE change over the judged window still called steady (default 0.1)")
+    rp.add_argument("--window", nargs="+", metavar="JSON", default=None,
+                    help="results of `python -m analysis window` (JSON): adds the section 'Steady window in θ'")
+    rp.add_argument("--basins", nargs=2, metavar=("FILE_A", "FILE_B"), default=None,
+                    help="two hard or soft run/profile files at the same θ, one from the dense start "
+                    "(spin_up_ke = 0) and one from the energetic start: adds the section 'Two basins' "
+                    "(KE/N against t in √(d/g) of both)")
+    # gone: Fig. 4 now shows the verdict each run records (docs/data-format.md §4.3)
+    rp.add_argument("--steady-tol", default=None, help=argparse.SUPPRESS)
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
+        if args.command == "window":
+            from .window_cli import run as run_window
+            return run_window(args)
         if args.command == "profiles":
             from .profiles import profiles_from_run
             from .schema import read_run, write_profile
@@ -73,9 +86,13 @@ def main(argv: list[str] | None = None) -> int:
             lo, hi = args.msd_fit_window
             if not 0 <= lo < hi:
                 raise AnalysisError(f"--msd-fit-window {lo} {hi}: need 0 ≤ T_MIN < T_MAX")
-            ids = build_report(args.profiles, args.output, (lo, hi), args.steady_tol)
+            if args.steady_tol is not None:
+                raise AnalysisError("--steady-tol is no longer an option of report: Fig. 4 shows the steady "
+                                    "verdict each run file records (docs/data-format.md §4.3; the tolerance "
+                                    "is the run's own --steady-tol, recorded as steady_tol)")
+            ids = build_report(args.profiles, args.output, (lo, hi), window=args.window, basins=args.basins)
             print(f"report: {os.path.join(args.output, 'index.html')} ({len(ids)} sections)")
-    except AnalysisError as exc:
+    except (AnalysisError, ProfileFileError) as exc:
         print(f"analysis: error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:

@@ -9,20 +9,48 @@ from __future__ import annotations
 import numpy as np
 
 
-def block_of_time(t: np.ndarray, t_start: float, t_end: float, n_blocks: int, tol: float = 0.0) -> np.ndarray:
-    """Block index (0 … n_blocks−1) of each time in [t_start − tol, t_end + tol]; −1 outside.
+def block_of_time(t: np.ndarray, t_start: float, t_end: float, n_blocks: int, tol: float = 0.0,
+                  sample_interval: float | None = None) -> np.ndarray:
+    """Block index (0 … n_blocks−1) of each frame time; −1 for a frame outside the window.
 
-    The window is split into n_blocks equal consecutive durations; t_end belongs to the last one.
-    `tol` admits frames a fraction of a time step outside the window (a fixed-step integrator
-    samples at the step nearest to the requested time).
+    The window [t_start, t_end] is split into n_blocks equal consecutive durations
+    L = (t_end − t_start)/n_blocks: block k is [t_start + k·L, t_start + (k+1)·L), and t_end
+    belongs to the last block.
+
+    With `sample_interval` Δ (a run's `dt_snapshot`), frames are taken as samples of the nominal
+    times τ_n = t_start + n·Δ, n = 0 … N, N = ⌊(t_end − t_start)/Δ⌋ (the times the run asked
+    for). Each frame is given the n of its nearest nominal time, n = round((t − t_start)/Δ);
+    it is outside the window if n < 0 or n > N, and otherwise in the block that holds τ_n by the
+    rule above (a τ_n on a block edge opens the later block). So every block edge, and each end
+    of the window, lies half a sample interval from the nearest nominal times: a frame recorded
+    up to (almost) Δ/2 early or late — YADE samples at the integration step nearest the
+    requested time — is never moved into another block or out of the window. `tol` is not used.
+
+    Without `sample_interval` the raw times decide: a frame is in the window if it lies in
+    [t_start − tol, t_end + tol] (`tol` admits frames a fraction of a time step outside it) and
+    in the block holding t (frames below t_start in block 0, above t_end in the last).
     """
     if n_blocks < 1:
         raise ValueError("n_blocks must be ≥ 1")
     if not t_end > t_start:
         raise ValueError(f"empty averaging window [{t_start}, {t_end}]")
     t = np.asarray(t, dtype=float)
+    span = t_end - t_start
+    if sample_interval is not None:
+        dt_s = float(sample_interval)
+        if not (np.isfinite(dt_s) and dt_s > 0.0):
+            raise ValueError(f"sample interval {sample_interval} must be a positive number")
+        n_last = int(np.floor(span / dt_s + 1e-6))
+        finite = np.isfinite(t)
+        n = np.rint((np.where(finite, t, t_start - dt_s) - t_start) / dt_s)
+        # block of the nominal time: floor(n·Δ/L), nudged up by a millionth of a sample so that a
+        # nominal time on an edge (n·Δ/L an integer up to rounding) opens the later block
+        rel = n * (dt_s * n_blocks / span)
+        b = np.floor(rel + 1e-6 * dt_s * n_blocks / span)
+        b = np.clip(b, 0, n_blocks - 1).astype(np.int64)
+        return np.where((n < 0) | (n > n_last), -1, b)
     tol = max(tol, 1e-9 * max(1.0, abs(t_end)))
-    b = np.floor((t - t_start) / (t_end - t_start) * n_blocks).astype(np.int64)
+    b = np.floor((t - t_start) / span * n_blocks).astype(np.int64)
     b = np.minimum(b, n_blocks - 1)
     outside = (t < t_start - tol) | (t > t_end + tol)
     b = np.where(t < t_start, 0, b)

@@ -12,8 +12,10 @@ import numpy as np
 from . import __version__
 from .blocks import block_of_time, mean_and_error
 from .contact_sums import Contacts, contact_heat_flux, contact_sums, fill_nearest
+from contract.profile_file import SCHEMA_VERSION, Profile, ProfileGroup
+
 from .errors import AnalysisError
-from .schema import SCHEMA_VERSION, Profile, ProfileGroup, RunData, git_commit
+from .schema import RunData, git_commit
 from .slab import n_strips, strip_centres
 from .streaming import granular_temperature, streaming_heat_flux, streaming_stress, streaming_sums
 
@@ -21,6 +23,15 @@ FINE_DY = 0.1
 COARSE_DY = 1.0
 COPIED_ATTRS = ("theta_deg", "e", "lx", "lz", "n_flow", "layers", "seed", "theta_start_deg",
                 "t_start", "t_avg_start", "t_end", "k", "gamma", "dt", "t_col")
+# the protocol of docs/data-format.md §4 (spin-up, warm start, steady criterion): copied when the
+# run file has them, skipped when it does not
+PROTOCOL_ATTRS = ("spin_up_ke", "t_switch", "ke_at_switch", "protocol", "init_file", "init_model",
+                  "init_t", "init_max_shift", "t_steady", "steady_verdict", "steady_t_check",
+                  "steady_ke_mean", "steady_ke_drift", "steady_ke_drift_err", "steady_vx_mean",
+                  "steady_vx_drift", "steady_vx_drift_err", "steady_window", "steady_tol",
+                  "steady_z", "until_steady", "t_max", "block_length", "steady_windows_dropped",
+                  "t_dropped_window", "dt_series", "stop_reason")
+TIMESERIES = ("t", "ke_per_particle", "n_contacts", "vx_mean")
 
 
 def default_y_top(layers: int) -> float:
@@ -126,9 +137,14 @@ def profiles_from_run(run: RunData, n_blocks: int = 5, y_top: float | None = Non
     if y_top is None:
         y_top = default_y_top(int(a["layers"]))
     t0, t1 = float(a["t_avg_start"]), float(a["t_end"])
+    dt_snap = a.get("dt_snapshot")
+    dt_snap = float(dt_snap) if dt_snap is not None and float(dt_snap) > 0 else None
     try:
-        # a frame up to one integration step outside the window still belongs to it
-        block_all = block_of_time(run.t, t0, t1, n_blocks, tol=float(a.get("dt", 0.0)))
+        # frames are samples of t_avg_start + n·dt_snapshot: the nearest nominal time decides the
+        # block (blocks.block_of_time); without dt_snapshot, a frame up to one integration step
+        # outside the window still belongs to it
+        block_all = block_of_time(run.t, t0, t1, n_blocks, tol=float(a.get("dt", 0.0)),
+                                  sample_interval=dt_snap)
         n_strips(y_top, COARSE_DY)
     except ValueError as exc:
         raise AnalysisError(f"{run.path}: {exc}") from None
@@ -147,7 +163,7 @@ def profiles_from_run(run: RunData, n_blocks: int = 5, y_top: float | None = Non
     per_block = np.array([per_frame[block == b].mean() for b in range(n_blocks)])
     _, cpv_err = mean_and_error(per_block)
     attrs: dict[str, Any] = {"schema_version": SCHEMA_VERSION, "model": "soft"}
-    attrs.update({k: a[k] for k in COPIED_ATTRS if k in a})
+    attrs.update({k: a[k] for k in COPIED_ATTRS + PROTOCOL_ATTRS if k in a})
     attrs.update({
         "holdup": float(a["n_flow"]) / (float(a["lx"]) * float(a["lz"])),
         "source_run": str(run.path),
@@ -162,8 +178,7 @@ def profiles_from_run(run: RunData, n_blocks: int = 5, y_top: float | None = Non
         "complete": bool(a.get("complete", False)),
         "created_by": f"bumpychute analysis profiles {__version__}",
     })
-    ts = {k: np.asarray(run.timeseries[k]) for k in ("t", "ke_per_particle", "n_contacts")
-          if k in run.timeseries}
+    ts = {k: np.asarray(run.timeseries[k]) for k in TIMESERIES if k in run.timeseries}
     diffusion = {"t": run.t[frames], "y": run.pos[frames, :, 1]}
     return Profile(path="", attrs=attrs, groups={"fine": fine, "coarse": coarse},
-                   timeseries=ts, diffusion=diffusion)
+                   timeseries=ts, diffusion=diffusion, states=dict(run.states))

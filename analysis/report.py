@@ -1,13 +1,17 @@
 """The validation report: REPORT_DIR/index.html with PNG figures and tables from any mix of profile
 files (hard, soft at several k, continuum). Sections follow the paper (Figs. 4–17):
 
-  fig04  kinetic energy time series and the stopping/steady/accelerating classification
+  steadiness  one row per input: the steady verdict its file records (§4.3), or the continuum's
+         convergence; every input that is not steady is marked wherever it appears
+  fig04  kinetic energy time series with each run's recorded verdict (analysis/timeseries.py)
   fig05  contacts per unit volume against k, fitted exponent p of N_c ∝ k^p
   fig06–fig11  hard vs soft profiles (v_x, T, n, ν, Γ, P, τ_xy, q_y) with error bars
   fig10–11 balances  P, τ_xy, q_y against the integrated balances Eqs. 39–41
   fig12–15 closures  P, Γ, μ, q_y, κ against the closures with measured ν, T (Eqs. 42–47)
   fig16–17  mean-square displacement in y and D_yy against Eq. 48
   continuum  the continuum solution against the particle profiles
+  window_theta  (--window) the steady window in θ from `analysis window` results
+  two_basins    (--basins) KE/N(t) of a dense and an energetic start at the same θ
 
 A section whose inputs are missing says so instead of drawing a figure. Every comparison prints
 the numbers defined in analysis/compare.py.
@@ -16,7 +20,10 @@ the numbers defined in analysis/compare.py.
 from __future__ import annotations
 
 import html
+import math
 import os
+import re
+import textwrap
 import shutil
 import tempfile
 from collections.abc import Sequence
@@ -31,10 +38,10 @@ from .diffusion import diffusivity, msd_by_height
 from .errors import AnalysisError
 from .figures import new_figure, plot_profile, save
 from .profiles import surface_height
-from .schema import Profile, ProfileGroup, git_commit
+from .schema import Profile, ProfileFileError, ProfileGroup, git_commit
 from .theory import (CLOSURES, balance_predictions, closure_predictions, load_continuum,
                      measured_conductivity, measured_viscosity)
-from .timeseries import judged_window, classify
+from .timeseries import RunVerdict, run_verdict
 
 # (figure id, quantity, group, axis label, paper figure)
 PROFILE_FIGURES = (
@@ -73,7 +80,16 @@ class Section:
         self.body.append(f"<table><tr>{h}</tr>{r}</table>")
 
     def html(self) -> str:
-        return f'<section id="{self.fig_id}"><h2>{html.escape(self.title)}</h2>{"".join(self.body)}</section>'
+        return (f'<section id="{self.fig_id}"><h2>{html.escape(self.title)}</h2>'
+                f'{highlight_marks("".join(self.body))}</section>')
+
+
+MARK_RE = re.compile(r"\[(NOT STEADY: [^\]<>]+|NO VERDICT)\]")
+
+
+def highlight_marks(text: str) -> str:
+    """Escaped HTML with every '[NOT STEADY: …]' / '[NO VERDICT]' label shown as a red label."""
+    return MARK_RE.sub(lambda m: f'<span class="notsteady">{m.group(0)}</span>', text)
 
 
 def _fmt(c: object) -> str:
@@ -129,36 +145,119 @@ def compare_continuum(q: str, c: ProfileGroup, b: ProfileGroup, h: float) -> Dev
 # ------------------------------------------------------------------------------------ sections
 
 
-def section_ke(particles: Sequence[Profile], out: str, tol: float) -> Section:
-    s = Section("fig04_ke", "Fig. 4 — kinetic energy per particle and run classification")
+def _finite(x: float) -> bool:
+    return isinstance(x, (int, float)) and math.isfinite(x)
+
+
+def _pct(d: float, m: float) -> float:
+    return 100.0 * d / abs(m) if _finite(d) and _finite(m) and m != 0 else float("nan")
+
+
+def _window_text(t0: float, t1: float, never: bool = False) -> str:
+    if _finite(t0) and _finite(t1):
+        return f"[{t0:.5g}, {t1:.5g}]"
+    return "— (never opened)" if never else "—"
+
+
+def fit_ke_axes(ax, series: Sequence[tuple[np.ndarray, np.ndarray]]) -> bool:
+    """Axes fitted to the KE/N data (no empty space): x from the first to the last time; a log y
+    axis when the values span more than a factor 10 (1st percentile of the positive values of
+    each series to the largest value), else a linear one around the data. Returns True if log."""
+    ts = [np.asarray(t, dtype=float) for t, _ in series if len(t)]
+    kes = [np.asarray(k, dtype=float) for _, k in series if len(k)]
+    if not ts:
+        return False
+    ax.set_xlim(min(float(np.nanmin(t)) for t in ts), max(float(np.nanmax(t)) for t in ts))
+    pos = [k[np.isfinite(k) & (k > 0)] for k in kes]
+    pos = [k for k in pos if k.size]
+    if not pos:
+        return False
+    lo = min(float(np.percentile(k, 1)) for k in pos)
+    hi = max(float(np.max(k)) for k in pos)
+    if hi > 10.0 * lo:
+        from matplotlib.ticker import FuncFormatter
+
+        ax.set_yscale("log")
+        ax.set_ylim(lo / 1.2, hi * 1.2)
+        if hi < 1e3 * lo:   # few decades: label 2 and 5 of each decade too, in plain numbers
+            ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+            ax.yaxis.set_minor_formatter(FuncFormatter(
+                lambda v, _: f"{v:g}" if f"{v:.0e}"[0] in "25" else ""))
+        return True
+    fin = [k[np.isfinite(k)] for k in kes]
+    mn, mx = min(float(k.min()) for k in fin if k.size), max(float(k.max()) for k in fin if k.size)
+    pad = 0.05 * (mx - mn or abs(mx) or 1.0)
+    ax.set_ylim(mn - pad, mx + pad)
+    return False
+
+
+def plot_ke(ax, p: Profile, v: RunVerdict, label: str) -> None:
+    """KE/N(t) of one run, with its t_switch (|), t_steady (o) and averaging window (thick)."""
+    t = np.asarray(p.timeseries["t"], dtype=float)
+    ke = np.asarray(p.timeseries["ke_per_particle"], dtype=float)
+    line = ax.plot(t, ke, lw=0.8, label=label)[0]
+    c = line.get_color()
+    for tm, mk in ((v.t_switch, "|"), (v.t_steady, "o")):
+        if _finite(tm) and t.size and t[0] <= tm <= t[-1]:
+            ax.plot([tm], [np.interp(tm, t, ke)], mk, color=c, ms=8, mfc="none", mew=1.5)
+    if _finite(v.t_avg_start) and _finite(v.t_end):
+        sel = (t >= v.t_avg_start) & (t <= v.t_end)
+        ax.plot(t[sel], ke[sel], "-", color=c, lw=3.0, alpha=0.35)
+
+
+KE_HEADER = ("run", "file", "verdict", "source", "t_steady", "final check window", "⟨KE/N⟩",
+             "KE drift", "± err", "KE drift [% of mean]", "± [%]", "⟨v_x⟩", "v_x drift [% of mean]", "± [%]",
+             "t_switch", "KE/N at switch", "windows dropped", "stopped by the program")
+
+
+def ke_row(p: Profile, v: RunVerdict) -> list[object]:
+    return [p.label, os.path.basename(p.path), v.mark or v.name, v.source if v.verdict else "—", v.t_steady,
+            _window_text(v.t0, v.t1), v.ke_mean, v.ke_drift, v.ke_drift_err, _pct(v.ke_drift, v.ke_mean),
+            _pct(v.ke_drift_err, v.ke_mean), v.vx_mean, _pct(v.vx_drift, v.vx_mean),
+            _pct(v.vx_drift_err, v.vx_mean), v.t_switch, v.ke_at_switch,
+            "not recorded" if v.windows_dropped is None else v.windows_dropped,
+            "not recorded" if v.stop_reason is None else (v.stop_reason or "—")]
+
+
+CRITERION = ("Verdicts are the steady criterion of docs/data-format.md §4.3 — the one criterion of every "
+             "run, implemented in contract/steady.py and ed_c/steady.c: the last window W after the switch "
+             "is cut into 10 sub-blocks; the drift d of KE/N and of v_x between its two halves is compared "
+             "with its error s; steady when |d| ≤ z·s and |d| ≤ ρ·|mean| for both, collapsed when the KE "
+             "falls below 1e-3, accelerating / stopping for a significant KE rise / fall, not_steady "
+             "otherwise. The verdict shown is the one the run file records (its final check: on the "
+             "averaging window once that is complete, else at the last row); a file that does not record "
+             "one gets it recomputed from its /timeseries by contract.steady.recorded (which needs vx_mean). "
+             "Marks on the curves: | the end of the spin-up (t_switch), o the first steady check (t_steady); "
+             "the thick part is the averaging window [t_avg_start, t_end].")
+
+
+def section_ke(particles: Sequence[Profile], out: str, verdicts: dict[int, RunVerdict]) -> Section:
+    s = Section("fig04_ke", "Fig. 4 — kinetic energy per particle and the steady verdict of every run")
     have = [p for p in particles if "t" in p.timeseries and "ke_per_particle" in p.timeseries]
     if not have:
         s.note("No input: no hard or soft profile file with /timeseries.")
         return s
-    fig, (ax,) = new_figure(1, 6.0, 4.0)
+    fig, (ax,) = new_figure(1, 6.5, 4.2)
     rows = []
     for p in have:
-        t, ke = p.timeseries["t"], p.timeseries["ke_per_particle"]
-        ax.plot(t, ke, lw=0.8, label=p.label)
-        a = p.attrs
-        t0, t1 = judged_window(t, float(a.get("t_start", 0.0)), a.get("t_avg_start"), a.get("t_end"))
-        c = classify(t, ke, t0, t1, tol=tol)
-        stop = str(a.get("stop_reason", "")).strip()
-        rows.append([p.label, os.path.basename(p.path), c.verdict, c.t0, c.t1, c.ke_mean, c.slope,
-                     c.slope_err, c.relative_change, c.ke_final, stop or "—"])
+        v = verdicts[id(p)]
+        plot_ke(ax, p, v, p.label if v.mark else f"{p.label} (steady)")
+        rows.append(ke_row(p, v))
+    log = fit_ke_axes(ax, [(p.timeseries["t"], p.timeseries["ke_per_particle"]) for p in have])
     ax.set_xlabel("t  [√(d/g)]")
-    ax.set_ylabel("KE per particle  [mgd]")
-    ax.legend(fontsize=7)
+    ax.set_ylabel("KE per particle  [mgd]" + ("  (log scale)" if log else ""))
+    ax.legend(fontsize=6)
     save(fig, os.path.join(out, "fig04_ke.png"), have)
-    s.image("fig04_ke.png", f"Kinetic energy per particle (lab frame) against time. Runs: {_names(have)}.")
-    s.para(f"Criterion: least-squares line KE = a + b t over the judged window (the averaging window, "
-           f"else the second half after t_start); R = b·(window)/⟨KE⟩. Stopping if R < −{tol} or final "
-           f"KE < 1e-3; accelerating if R > {tol}; steady otherwise.")
-    s.table(("run", "file", "verdict", "t0", "t1", "⟨KE⟩", "dKE/dt", "± (std. err.)", "R", "final KE",
-             "stopped by the program"), rows)
-    if any(r[-1] != "—" for r in rows):
+    s.image("fig04_ke.png", f"Kinetic energy per particle (lab frame) against time, each run labelled with "
+            f"its verdict{' (log y axis: the values span more than a factor 10)' if log else ''}. "
+            f"Runs: {_names(have)}.")
+    s.para(CRITERION)
+    s.table(KE_HEADER, rows)
+    for p in have:
+        s.para(f"{p.label} ({os.path.basename(p.path)}): {verdicts[id(p)].sentence()}")
+    if any(verdicts[id(p)].stop_reason for p in have):
         s.para("A run stopped by the program (e.g. inelastic collapse, docs/data-format.md §3) is judged on "
-               "the part it ran: when that ends before the averaging window, on the second half after t_start.")
+               "the part it ran; one stopped by a collapse or a frozen flow is collapsed whatever its last check said.")
     return s
 
 
@@ -239,7 +338,8 @@ def section_profiles(particles: Sequence[Profile], continua: Sequence[Profile], 
     return secs
 
 
-def section_balances(particles: Sequence[Profile], out: str, balances, why: str) -> Section:
+def section_balances(particles: Sequence[Profile], out: str, balances, why: str,
+                     not_steady: Sequence[Profile] = ()) -> Section:
     s = Section("fig10_11_balances", "Figs. 10–11 — P, τ_xy and q_y against the integrated balances (Eqs. 39–41)")
     if balances is None:
         s.note(f"No input: {why}.")
@@ -279,8 +379,10 @@ def section_balances(particles: Sequence[Profile], out: str, balances, why: str)
                 f"measured n) and Eq. 41 (from the measured τ_xy, v_x, Γ). Run: {_names([p])}.")
     s.para("The y-momentum balance (Eq. 37) constrains the normal stress σ_yy; the paper plots it as P. Both are "
            "compared with Eq. 40; they differ by the normal-stress anisotropy. Eqs. 39 and 41 assume steady flow "
-           "(no x acceleration): for a run classified accelerating or stopping in Fig. 4, τ_xy and q_y are not "
-           "expected to match.")
+           "(no x acceleration): for a run that is not steady (steadiness table, Fig. 4), τ_xy and q_y are not "
+           "expected to match. "
+           + (f"Not steady (or no verdict) here: {_names(not_steady)}." if not_steady else
+              "Every run here has the verdict steady."))
     s.table(DEV_HEADER, rows)
     return s
 
@@ -439,12 +541,266 @@ def section_continuum(particles: Sequence[Profile], continua: Sequence[Profile],
     return s
 
 
+# ------------------------------------------------------------------------------ steadiness
+
+
+def continuum_status(p: Profile) -> tuple[bool, str]:
+    """(steady, text) of a continuum file: a converged solve is a steady solution."""
+    a = p.attrs
+    ok = bool(a.get("converged")) and bool(a.get("complete", True))
+    if ok:
+        return True, "steady solution (converged)"
+    why = "not converged" if not a.get("converged") else "incomplete"
+    res = a.get("residual")
+    if isinstance(res, (int, float)) and math.isfinite(res):
+        why += f", residual {res:.3g}"
+    return False, f"[NOT STEADY: {why}]"
+
+
+def input_marks(runs: Sequence[Profile], continua: Sequence[Profile],
+                verdicts: dict[int, RunVerdict]) -> None:
+    """Append the not-steady label to the legend label of every input that is not steady, so every
+    caption, legend, footer and table that names it says so."""
+    for p in runs:
+        mark = verdicts[id(p)].mark
+        if mark:
+            p.label_override = f"{p.label} {mark}"
+    for c in continua:
+        ok, text = continuum_status(c)
+        if not ok:
+            c.label_override = f"{c.label} {text}"
+
+
+def section_steadiness(entries: Sequence[tuple[Profile, str]], verdicts: dict[int, RunVerdict]) -> Section:
+    """'Steadiness of every input': one row per input file (entries: profile, its role)."""
+    s = Section("steadiness", "Steadiness of every input")
+    rows, bad = [], []
+    for p, role in entries:
+        a = p.attrs
+        theta = a.get("theta_deg", float("nan"))
+        k = a.get("k", "—") if p.model == "soft" else "—"
+        seed = a.get("seed", "—")
+        if a.get("geometry") == "box":
+            rows.append([p.label, os.path.basename(p.path), p.model, theta, k, seed, "—",
+                         "box mode: not a chute run, left out of the report", "—", "—", "—", "—", role])
+            continue
+        if p.model == "continuum":
+            ok, text = continuum_status(p)
+            proto = (f"continuum solve: closure {a.get('closure', '?')}, base_bc {a.get('base_bc', '?')}, "
+                     f"branch {a.get('branch', '?')}")
+            rows.append([p.label, os.path.basename(p.path), p.model, theta, k, seed, proto, text, "—", "—", "—",
+                         "—", role])
+            if not ok:
+                bad.append(p)
+            continue
+        v = verdicts[id(p)]
+        if not v.steady:
+            bad.append(p)
+        rows.append([p.label, os.path.basename(p.path), p.model, theta, k, seed,
+                     v.protocol or "— (not recorded)",
+                     "steady" if v.steady else (v.mark + ("" if v.verdict else f" ({v.source})")),
+                     v.t_steady, _window_text(v.t_avg_start, v.t_end, bool(a.get("until_steady"))),
+                     "not recorded" if v.windows_dropped is None else v.windows_dropped,
+                     "not recorded" if v.stop_reason is None else (v.stop_reason or "—"), role])
+    n = len(entries)
+    if bad:
+        s.body.append('<p class="warn">' + html.escape(
+            f"{len(bad)} of {n} inputs are not steady or have no verdict: {_names(bad)}. Each is marked "
+            "[NOT STEADY: verdict] (or [NO VERDICT]) here and in every legend, caption and table below; "
+            "any profiles they have are averages over a state that was not shown to be steady.") + "</p>")
+    else:
+        s.para(f"All {n} inputs are steady: every particle run has the verdict steady (§4.3; recorded, or "
+               "recomputed where the file records none) and every "
+               "continuum solution converged.")
+    s.table(("input", "file", "model", "θ [°]", "k [mg/d]", "seed", "protocol", "verdict",
+             "t_steady [√(d/g)]", "averaging window [t_avg_start, t_end]", "windows dropped", "stop_reason",
+             "used for"), rows)
+    s.para("Verdicts: the recorded steady_verdict of each run file, else recomputed from its /timeseries "
+           "(Fig. 4 gives the numbers); 'not recorded' means the file lacks that attribute (soft profile files "
+           "do not copy it from their run file).")
+    return s
+
+
+# ------------------------------------------------------------------------------ window in θ
+
+
+def read_window_results(paths: Sequence[str]) -> list[dict]:
+    """The JSON results of `python -m analysis window` (analysis/window.py write_result)."""
+    from .window import read_result
+
+    out = []
+    for path in paths:
+        try:
+            r = read_result(path)
+        except FileNotFoundError:
+            raise AnalysisError(f"{path}: no such file") from None
+        except (OSError, ValueError) as exc:
+            raise AnalysisError(f"{path}: not a window result ({exc})") from None
+        missing = [k for k in ("model", "label", "points", "edges") if not isinstance(r, dict) or k not in r]
+        if missing:
+            raise AnalysisError(f"{path}: not a window result (no {', '.join(missing)})")
+        r.setdefault("lower", [float("nan")] * 2)
+        r.setdefault("upper", [float("nan")] * 2)
+        r["_path"] = path
+        out.append(r)
+    return out
+
+
+def _bracket(b) -> str:
+    try:
+        lo, hi = float(b[0]), float(b[1])
+    except (TypeError, ValueError, IndexError):
+        return "—"
+    return f"[{lo:g}, {hi:g}]°" if math.isfinite(lo) and math.isfinite(hi) else "— (not bracketed)"
+
+
+def section_window(results: Sequence[dict], out: str) -> Section:
+    from .window_figure import window_figure
+
+    s = Section("window_theta", "Steady window in θ")
+    window_figure(results, os.path.join(out, "window_theta.png"))
+    names = "; ".join(f"{r['label']} ({os.path.basename(r['_path'])})" for r in results)
+    s.image("window_theta.png", "Left: the steady KE/N (final check's mean, m g d) of each run against θ; "
+            "runs that were not steady sit at KE = 0, marked by class (▽ below: stopping or collapsed; "
+            "△ above: accelerating; × open: not_steady at t_max). Right: bulk ν of the steady runs "
+            f"(coarse strips). Shaded: the combined lower and upper edges. Results: {names}.")
+    s.para("Classes come from the verdict each run file records (§4.3): below = stopping or collapsed, "
+           "steady = steady, above = accelerating, open = not_steady (never used as a bracket end). "
+           "An edge lies between the bracketing runs of one seed; the combined edge spans all seeds.")
+    rows = []
+    for r in results:
+        for e in r["edges"]:
+            rows.append([r["label"], e.get("name", "?"), e.get("seed", "?"), e.get("lo", float("nan")),
+                         e.get("lo_verdict", "") or "—", e.get("hi", float("nan")), e.get("hi_verdict", "") or "—",
+                         e.get("width", float("nan")), e.get("note", "") or "—"])
+    s.table(("result", "edge", "seed", "θ_lo [°]", "verdict at θ_lo", "θ_hi [°]", "verdict at θ_hi",
+             "width [°]", "note"), rows)
+    comb = []
+    for r in results:
+        pts = r["points"]
+        by = {c: sum(1 for p in pts if p.get("cls") == c) for c in ("below", "steady", "above", "open")}
+        seeds = sorted({p.get("seed") for p in pts}, key=str)
+        comb.append([r["label"], r["model"], _bracket(r["lower"]), _bracket(r["upper"]), len(pts),
+                     ", ".join(f"{n} {c}" for c, n in by.items() if n), ", ".join(map(str, seeds))])
+    s.table(("result", "model", "lower edge (all seeds)", "upper edge (all seeds)", "runs", "runs by class",
+             "seeds"), comb)
+    prow = []
+    for r in results:
+        for p in sorted(r["points"], key=lambda p: (str(p.get("seed")), p.get("theta", 0.0))):
+            v = p.get("verdict", "?")
+            prow.append([r["label"], p.get("seed", "?"), p.get("theta", float("nan")),
+                         v if v == "steady" else f"[NOT STEADY: {v}]", p.get("cls", "?"),
+                         p.get("ke", float("nan")), p.get("nu_bulk", float("nan")), p.get("t_steady", float("nan")),
+                         p.get("t_reached", float("nan")), os.path.basename(str(p.get("path", ""))) or "—"])
+    s.table(("result", "seed", "θ [°]", "verdict", "class", "steady KE/N [mgd]", "bulk ν", "t_steady [√(d/g)]",
+             "t reached [√(d/g)]", "run file"), prow)
+    return s
+
+
+# ---------------------------------------------------------------------------------- two basins
+
+
+def read_series(path: str) -> Profile:
+    """A hard or soft run or profile file as a time series: root attributes and /timeseries
+    (a soft run file of §2 is read too: only its /timeseries is used)."""
+    from contract.profile_file import check_version, open_file, read_attrs
+
+    try:
+        with open_file(path) as f:
+            attrs = read_attrs(f)
+            check_version(attrs, path)
+            if attrs.get("model") not in ("hard", "soft"):
+                raise AnalysisError(f"{path}: model {attrs.get('model')!r} is not hard or soft")
+            if "timeseries" not in f or "t" not in f["timeseries"] or "ke_per_particle" not in f["timeseries"]:
+                raise AnalysisError(f"{path}: no /timeseries/t and ke_per_particle")
+            ts = {k: f["timeseries"][k][()] for k in f["timeseries"]}
+    except ProfileFileError as exc:
+        raise AnalysisError(str(exc)) from None
+    return Profile(path=str(path), attrs=attrs, groups={}, timeseries=ts)
+
+
+def start_kind(p: Profile) -> str:
+    """'dense start' (spin_up_ke = 0: the clock ends the spin-up), 'energetic start' (spin_up_ke > 0),
+    'warm start' (--init) or 'start unknown' (no spin_up_ke recorded)."""
+    a = p.attrs
+    if str(a.get("init_file", "")).strip():
+        return "warm start"
+    if "spin_up_ke" not in a:
+        return "start unknown"
+    return "dense start" if float(a["spin_up_ke"]) == 0 else "energetic start"
+
+
+def read_basins(paths: Sequence[str]) -> list[Profile]:
+    if len(paths) != 2:
+        raise AnalysisError(f"--basins takes two files, got {len(paths)}")
+    ps = [read_series(p) for p in paths]
+    th = [float(p.attrs.get("theta_deg", float("nan"))) for p in ps]
+    if not (abs(th[0] - th[1]) <= 1e-9):
+        raise AnalysisError(f"--basins: {paths[0]} is at θ = {th[0]:g}° and {paths[1]} at θ = {th[1]:g}°; "
+                            "the two basins are compared at the same θ")
+    order = {"dense start": 0, "energetic start": 1}
+    ps.sort(key=lambda p: order.get(start_kind(p), 2))
+    for p in ps:
+        base = f"{p.model}" + (f" k={float(p.attrs['k']):.3g}" if p.model == "soft" and "k" in p.attrs else "")
+        p.label_override = f"{base} {start_kind(p)}"
+    return ps
+
+
+def section_basins(ps: Sequence[Profile], out: str, verdicts: dict[int, RunVerdict]) -> Section:
+    s = Section("two_basins", "Two basins: dense and energetic start at the same θ")
+    theta = float(ps[0].attrs.get("theta_deg", float("nan")))
+    kinds = [start_kind(p) for p in ps]
+    if sorted(kinds) != ["dense start", "energetic start"]:
+        s.note(f"The two files are a {kinds[0]} and a {kinds[1]}, not one dense (spin_up_ke = 0) and one "
+               "energetic start; shown as given.")
+    fig, (ax,) = new_figure(1, 7.0, 4.5)
+    for p in ps:
+        v = verdicts[id(p)]
+        sw = f"t_switch = {v.t_switch:.4g}, KE/N = {v.ke_at_switch:.3g}" if _finite(v.t_switch) else "no switch"
+        lab = (f"{p.label}, spin_up_ke = {p.attrs.get('spin_up_ke', '?')} ({sw}): "
+               f"{'steady' if v.steady else v.mark}")
+        if v.protocol:
+            lab += "\n" + textwrap.fill(v.protocol, 90)
+        plot_ke(ax, p, v, lab)
+    log = fit_ke_axes(ax, [(p.timeseries["t"], p.timeseries["ke_per_particle"]) for p in ps])
+    ax.set_xlabel("t  [√(d/g)]")
+    ax.set_ylabel("KE per particle  [mgd]" + ("  (log scale)" if log else ""))
+    ax.set_title(f"θ = {theta:g}°", fontsize=9)
+    ax.legend(fontsize=6)
+    save(fig, os.path.join(out, "two_basins.png"), list(ps))
+    s.image("two_basins.png", f"KE per particle against time at θ = {theta:g}° from the two starts, each labelled "
+            f"with its protocol and verdict{' (log y axis: the values span more than a factor 10)' if log else ''}; "
+            f"| end of the spin-up, o first steady check, thick: averaging window. Runs: {_names(ps)}.")
+    rows = []
+    for p in ps:
+        v = verdicts[id(p)]
+        rows.append([p.label, os.path.basename(p.path), p.model, p.attrs.get("seed", "—"),
+                     p.attrs.get("spin_up_ke", "not recorded"), v.t_switch, v.ke_at_switch,
+                     "steady" if v.steady else v.mark, v.t_steady, v.ke_mean, _pct(v.ke_drift, v.ke_mean),
+                     v.protocol or "—"])
+    s.table(("run", "file", "model", "seed", "spin_up_ke", "t_switch", "KE/N at switch", "verdict", "t_steady",
+             "⟨KE/N⟩ (final check)", "KE drift [% of mean]", "protocol"), rows)
+    va, vb = (verdicts[id(p)] for p in ps)
+    if va.steady and vb.steady and _finite(va.ke_mean) and _finite(vb.ke_mean) and min(va.ke_mean, vb.ke_mean) > 0:
+        r = max(va.ke_mean, vb.ke_mean) / min(va.ke_mean, vb.ke_mean)
+        s.para(f"Both runs are steady; their steady KE/N are {va.ke_mean:.4g} ({ps[0].label}) and {vb.ke_mean:.4g} "
+               f"({ps[1].label}), a ratio of {r:.3g}.")
+    else:
+        s.para("Not both runs are steady, so this is no comparison of two steady states: "
+               + "; ".join(f"{p.label}: {verdicts[id(p)].name}" for p in ps) + ".")
+    for p in ps:
+        s.para(f"{p.label} ({os.path.basename(p.path)}): {verdicts[id(p)].sentence()}")
+    return s
+
+
 # -------------------------------------------------------------------------------------- report
 
 
 CSS = """body{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em}
 table{border-collapse:collapse;font-size:0.85em;margin:0.5em 0}td,th{border:1px solid #bbb;padding:2px 6px}
-img{max-width:100%}.note{color:#a33;font-style:italic}figcaption{font-size:0.85em;color:#333}"""
+img{max-width:100%}.note{color:#a33;font-style:italic}figcaption{font-size:0.85em;color:#333}
+.notsteady{color:#fff;background:#c00;font-weight:bold;padding:0 3px;border-radius:2px;white-space:nowrap}
+.warn{border:2px solid #c00;padding:4px 8px;color:#800;font-weight:bold}"""
 
 
 def runs_table(profiles: Sequence[Profile]) -> str:
@@ -480,18 +836,33 @@ def distinct_labels(profiles: list[Profile]) -> list[Profile]:
 
 
 def build_report(paths: Sequence[str], out_dir: str, msd_window: tuple[float, float] = (1.0, 5.0),
-                 tol: float = 0.1) -> list[str]:
-    """Read the profile files and write out_dir/index.html + PNGs; returns the figure ids written
-    or noted. The directory is replaced only once everything has been written."""
+                 window: Sequence[str] | None = None, basins: Sequence[str] | None = None) -> list[str]:
+    """Read the profile files (and the optional `analysis window` JSON results and the two
+    --basins run files) and write out_dir/index.html + PNGs; returns the figure ids written or
+    noted. The directory is replaced only once everything has been written."""
     from .schema import read_profile
 
-    profiles = distinct_labels([read_profile(p) for p in paths])
-    boxes = [p for p in profiles if p.attrs.get("geometry") == "box"]
-    profiles = [p for p in profiles if p.attrs.get("geometry") != "box"]
+    all_inputs = distinct_labels([read_profile(p) for p in paths])
+    boxes = [p for p in all_inputs if p.attrs.get("geometry") == "box"]
+    profiles = [p for p in all_inputs if p.attrs.get("geometry") != "box"]
     runs = [p for p in profiles if p.model in ("hard", "soft")]
     particles = [p for p in runs if p.groups]          # runs stopped before averaging: Fig. 4 only
     stopped = [p for p in runs if not p.groups]
     continua = [p for p in profiles if p.model == "continuum"]
+    window_results = read_window_results(window) if window else []
+    basin_runs = read_basins(basins) if basins else []
+    verdicts = {id(p): run_verdict(p.attrs, p.timeseries) for p in runs + basin_runs}
+    input_marks(runs + basin_runs, continua, verdicts)
+    not_steady = [p for p in particles if not verdicts[id(p)].steady]
+    main_paths = {os.path.realpath(p.path) for p in all_inputs}
+    basin_paths = {os.path.realpath(p.path) for p in basin_runs}
+    entries = ([(p, "box: ignored") for p in boxes]
+               + [(p, ("profiles" if p.groups else "Fig. 4 only (no /profiles)")
+                   + (", two basins" if os.path.realpath(p.path) in basin_paths else "")) for p in runs]
+               + [(c, "continuum") for c in continua]
+               + [(p, "two basins") for p in basin_runs if os.path.realpath(p.path) not in main_paths])
+    order = {id(p): i for i, p in enumerate(all_inputs)}
+    entries.sort(key=lambda e: order.get(id(e[0]), len(order)))
     parent = os.path.dirname(os.path.abspath(out_dir))
     if not os.path.isdir(parent):
         raise AnalysisError(f"{out_dir}: parent directory {parent} does not exist")
@@ -503,12 +874,17 @@ def build_report(paths: Sequence[str], out_dir: str, msd_window: tuple[float, fl
         raise AnalysisError(f"{out_dir}: cannot write ({exc.strerror})") from None
     try:
         closures, balances, why = load_continuum()
-        secs = [section_ke(runs, tmp, tol), section_contacts(particles, tmp)]
+        steadiness = section_steadiness(entries, verdicts)
+        secs = [section_ke(runs, tmp, verdicts), section_contacts(particles, tmp)]
         secs += section_profiles(particles, continua, tmp)
-        secs.append(section_balances(particles, tmp, balances, why))
+        secs.append(section_balances(particles, tmp, balances, why, not_steady))
         secs.append(section_closures(particles, tmp, closures, why))
         secs += section_diffusion(particles, tmp, closures, why, msd_window)
         secs.append(section_continuum(particles, continua, tmp))
+        if window_results:
+            secs.append(section_window(window_results, tmp))
+        if basin_runs:
+            secs.append(section_basins(basin_runs, tmp, verdicts))
         extra = ""
         if boxes:
             extra = f'<p class="note">{len(boxes)} box-mode file(s) ignored: {html.escape(_names(boxes))}</p>'
@@ -519,8 +895,8 @@ def build_report(paths: Sequence[str], out_dir: str, msd_window: tuple[float, fl
                 f"<style>{CSS}</style></head><body><h1>bumpychute validation report</h1>"
                 f"<p>Written by bumpychute analysis report {__version__}, code version {html.escape(git_commit())}; "
                 f"reference: Tripathi &amp; Khakhar, PRE 81, 041307 (2010). Units m = d = g = 1.</p>"
-                f"{runs_table(profiles)}{extra}"
-                f"<nav>{' · '.join(f'<a href=#{s.fig_id}>{s.fig_id}</a>' for s in secs)}</nav>"
+                f"{steadiness.html()}{runs_table(profiles)}{highlight_marks(extra)}"
+                f"<nav>{' · '.join(f'<a href=#{s.fig_id}>{s.fig_id}</a>' for s in [steadiness] + secs)}</nav>"
                 f"{''.join(s.html() for s in secs)}</body></html>")
         with open(os.path.join(tmp, "index.html"), "w", encoding="utf-8") as f:
             f.write(page)

@@ -15,7 +15,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-from .schema import SCHEMA_VERSION
+from contract.profile_file import SCHEMA_VERSION
 
 
 def gamma_from_e(k: float, e: float) -> float:

@@ -14,6 +14,8 @@ from .continuation import continue_natural, other_branch, reach_theta, solve_bra
 from .solver import DENSE_BRANCH_NU, ChuteProblem, ChuteSolution, NoSteadySolution, solve_chute
 from .wall_bc import BaseConditionError, JohnsonJackson1987, MeasuredBase
 
+E_DEFAULT = 0.9   # the restitution coefficient ed_c/edchute uses by default
+
 UNITS = ("Units: m = d = g = 1 (lengths in particle diameters d, velocities in sqrt(g d), "
          "temperatures in g d (per unit mass), heat flux in m g^(3/2) d^(-3/2)). y is normal to the "
          "base; the continuum wall is the plane y = 1 of the base sphere tops (centres at y = 0.5), "
@@ -29,9 +31,10 @@ def build_parser() -> argparse.ArgumentParser:
         "the pressure coordinate) and write a profile file (docs/data-format.md §3, model = "
         "continuum, /profiles/fine kind = pointwise). Exits non-zero, writing nothing, when no "
         "converged steady solution is found. " + UNITS))
-    s.add_argument("--theta", type=float, help="inclination theta in degrees")
-    s.add_argument("--e", type=float, help="particle restitution coefficient, in (0, 1]")
-    s.add_argument("--holdup", type=float, help="hold-up N_A: particles per unit base area (d^-2)")
+    s.add_argument("--theta", type=float, help="inclination theta in degrees, in (0, 90)")
+    s.add_argument("--e", type=float, help="particle restitution coefficient, in (0, 1]; default "
+                   f"{E_DEFAULT} (as ed_c/edchute), or the file's with --from-profile / --continue-from")
+    s.add_argument("--holdup", type=float, help="hold-up N_A: particles per unit base area (d^-2), > 0")
     s.add_argument("--closure", choices=sorted(CLOSURES), default="jr85",
                    help="constitutive relations: jr85 (Eqs. 42-47), jenkins2007 (dense extension), "
                         "gd99 (Garzo-Dufty 1999); default jr85")
@@ -89,6 +92,27 @@ def _fail(msg: str) -> int:
     return 2
 
 
+def input_error(theta: float | None, e: float | None, holdup: float | None) -> str | None:
+    """The first problem with the inclination, restitution and hold-up (None = not given, not
+    checked here), as a one-line message; None if there is none."""
+    if theta is not None:
+        if not math.isfinite(theta):
+            return f"--theta {theta} must be finite"
+        if not 0.0 < theta < 90.0:
+            return f"--theta {theta} is out of range: the inclination must be in (0, 90) degrees"
+    if holdup is not None:
+        if not math.isfinite(holdup):
+            return f"--holdup {holdup} must be finite"
+        if not holdup > 0.0:
+            return f"--holdup {holdup} is out of range: the hold-up must be > 0 particles per d^2"
+    if e is not None:
+        if not math.isfinite(e):
+            return f"--e {e} must be finite"
+        if not 0.0 < e <= 1.0:
+            return f"--e {e} is out of range: the restitution coefficient must be in (0, 1]"
+    return None
+
+
 def _read_initial(path: str) -> tuple:
     import h5py
     with h5py.File(path, "r") as f:
@@ -135,6 +159,10 @@ def _find_solution(args: argparse.Namespace, problem: ChuteProblem,
 
 
 def run_solve(args: argparse.Namespace) -> int:
+    # the options given, first: before any file is read or solver built
+    msg = input_error(args.theta, args.e, args.holdup)
+    if msg:
+        return _fail(msg)
     theta, e, holdup = args.theta, args.e, args.holdup
     slip, T_b, q_b = args.base_slip, args.base_T, args.base_q
     source = None
@@ -153,11 +181,14 @@ def run_solve(args: argparse.Namespace) -> int:
             q_b = pbase.q_y if q_b is None else q_b
         elif q_b is None and T_b is None:
             T_b = pbase.T
-    for name, v in (("--theta", theta), ("--e", e), ("--holdup", holdup)):
+    e = E_DEFAULT if e is None else e
+    for name, v in (("--theta", theta), ("--holdup", holdup)):
         if v is None:
             return _fail(f"{name} is required (or --from-profile)")
-        if not math.isfinite(v):
-            return _fail(f"{name} must be finite")
+    msg = input_error(theta, e, holdup)  # the values taken from a file
+    if msg:
+        src = args.continue_from or args.from_profile
+        return _fail(f"{src}: {msg.replace('--', '', 1)}" if src else msg)
     if args.base_bc == "measured":
         if slip is None:
             return _fail("--base-bc measured needs --base-slip (or --from-profile)")

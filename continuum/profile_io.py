@@ -1,6 +1,7 @@
 """Profile files (docs/data-format.md §3): write a continuum solution, read a particle profile's
-base condition. Reading, writing (atomic: temporary file renamed when complete) and the code
-version come from `analysis.schema`, the project's one implementation of the file contract.
+base condition. Reading, writing (atomic: temporary file renamed when complete), the schema
+version and the code version come from `contract.profile_file`, the project's one
+implementation of the profile file contract (continuum/ does not depend on analysis/).
 """
 
 from __future__ import annotations
@@ -8,22 +9,22 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from analysis.errors import AnalysisError
-from analysis.schema import Profile, ProfileGroup, git_commit, read_profile, write_profile
+import contract
+from contract.profile_file import (  # noqa: F401  (ProfileFileError: re-exported for cli.py)
+    SCHEMA_VERSION, Profile, ProfileFileError, ProfileGroup, git_commit, read_profile, write_profile,
+)
 
 from .solver import WALL_Y, ChuteSolution
 
-SCHEMA_VERSION = 1
 CREATED_BY = "continuum solve 1.0"
 FIELDS = ("y", "nu", "n", "vx", "T", "P", "tau_xy", "q_y", "Gamma", "mu", "kappa")
-
-
-class ProfileFileError(ValueError):
-    """A profile file that cannot be read or written."""
+_CONTINUUM_DIR = Path(__file__).resolve().parent
+_CONTRACT_DIR = Path(contract.__file__).resolve().parent
 
 
 def solution_attrs(sol: ChuteSolution, theta_deg: float, e: float, holdup: float) -> dict[str, Any]:
@@ -32,7 +33,8 @@ def solution_attrs(sol: ChuteSolution, theta_deg: float, e: float, holdup: float
         "schema_version": SCHEMA_VERSION, "model": "continuum", "theta_deg": float(theta_deg),
         "e": float(e), "holdup": float(holdup), "closure": sol.meta["closure"],
         "base_bc": sol.meta["base_bc"], "branch": sol.branch, "residual": float(sol.residual),
-        "converged": True, "surface_height": float(sol.surface_height), "git_commit": git_commit(),
+        "converged": True, "surface_height": float(sol.surface_height),
+        "git_commit": git_commit(_CONTINUUM_DIR, _CONTRACT_DIR),
         "complete": True, "created_by": CREATED_BY, "base_slip": sol.slip, "base_T": sol.T_base,
         "base_q_y": sol.q_base, "wall_y": WALL_Y, "n_cells": int(sol.meta["n_cells"]),
         "p_top_ratio": float(sol.meta["p_top_ratio"]), "newton_iterations": int(sol.iterations),
@@ -45,10 +47,7 @@ def write_solution(path: str | os.PathLike, sol: ChuteSolution, attrs: dict[str,
     fine = ProfileGroup(
         attrs={"kind": "pointwise", "dy": 0.0, "n_blocks": 0, "y_top": float(math.ceil(sol.y[-1]))},
         data={name: np.asarray(getattr(sol, name), dtype=float) for name in FIELDS})
-    try:
-        write_profile(path, Profile(path=str(path), attrs=attrs, groups={"fine": fine}))
-    except AnalysisError as exc:
-        raise ProfileFileError(str(exc)) from None
+    write_profile(path, Profile(path=str(path), attrs=attrs, groups={"fine": fine}))
 
 
 @dataclass(frozen=True)
@@ -67,10 +66,7 @@ def read_particle_base(path: str | os.PathLike, base_y: float = WALL_Y) -> Parti
     """theta, e, hold-up from the root attributes; the base values from /profiles/coarse, the
     strip [base_y, base_y + dy) (dy = 1: the first coarse strip above the base sphere tops at
     y = 1, centre 1.5), falling back to /profiles/fine averaged over the same slab."""
-    try:
-        prof = read_profile(path)
-    except AnalysisError as exc:
-        raise ProfileFileError(str(exc)) from None
+    prof = read_profile(path)
     p, a = path, prof.attrs
     if a.get("model") not in ("hard", "soft"):
         raise ProfileFileError(f"{p}: model {a.get('model')!r} is not a particle model")

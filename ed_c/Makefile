@@ -6,11 +6,11 @@ ARCH    ?= $(shell $(CC) -march=native -E -x c /dev/null >/dev/null 2>&1 && echo
 CFLAGS  := -std=c11 -O3 $(ARCH) -ffp-contract=off -Wall -Wextra -Werror -fno-math-errno
 H5FLAGS := $(shell pkg-config --cflags --libs hdf5 2>/dev/null || echo -I/usr/include/hdf5/serial -L/usr/lib/x86_64-linux-gnu/hdf5/serial -lhdf5)
 B       := build
-CORE    := roots.c rng.c calendar.c cells.c collide.c sim.c meas.c
-HDR     := ed.h roots.h rng.h meas.h sim.h calendar.h cells.h collide.h run.h
+CORE    := roots.c rng.c calendar.c cells.c collide.c sim.c meas.c steady.c init_state.c
+HDR     := ed.h roots.h rng.h meas.h sim.h calendar.h cells.h collide.h run.h steady.h init_state.h
 
 .PHONY: all test bench clean
-all: edchute
+all: edchute $(B)/steady_verdict
 
 $(B):
 	@mkdir -p $(B)
@@ -18,13 +18,16 @@ $(B):
 edchute: $(CORE) h5out.c main.c $(HDR) | $(B)
 	$(CC) $(CFLAGS) -o $@ $(CORE) h5out.c main.c $(H5FLAGS) -lm
 
+$(B)/steady_verdict: steady.c steady_cli.c steady.h | $(B)
+	$(CC) $(CFLAGS) -o $@ steady.c steady_cli.c -lm
+
 $(B)/test_edchute: $(CORE) test_edchute.c $(HDR) | $(B)
 	$(CC) $(CFLAGS) -o $@ $(CORE) test_edchute.c -lm
 
 $(B)/test_edchute_san: $(CORE) test_edchute.c $(HDR) | $(B)
 	$(CC) $(CFLAGS) -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -o $@ $(CORE) test_edchute.c -lm
 
-test: edchute $(B)/test_edchute $(B)/test_edchute_san
+test: edchute $(B)/steady_verdict $(B)/test_edchute $(B)/test_edchute_san
 	@./$(B)/test_edchute
 	@./$(B)/test_edchute_san --quick
 

@@ -10,7 +10,8 @@
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
 #endif
-#define ED_VERSION "edchute 1.0"
+#define ED_VERSION "edchute 1.1"
+#define ED_SCHEMA_VERSION 2  /* docs/data-format.md */
 #define ED_INF ((double)INFINITY)
 #define ED_KEV 4           /* collisions remembered per particle */
 #define ED_RING 8          /* recent partners remembered per particle (tc-mode pair) */
@@ -48,6 +49,12 @@ typedef struct Params {
     double checkpoint_every;
     double collapse_rate;      /* events per particle per unit time that count as collapse */
     double max_tc_fraction;    /* forced-elastic share of collisions that counts as collapse */
+    /* protocol (docs/data-format.md section 4) */
+    double spin_up_ke;         /* spin-up ends when KE/N reaches this at a series row; 0: clock only */
+    int until_steady;          /* the averaging window opens when the steady criterion holds */
+    double t_max, block_length;
+    double steady_window, steady_tol, steady_z;
+    char init[4096];           /* warm start from this file's /final_state ("" = lattice) */
 } Params;
 
 #endif

@@ -9,6 +9,8 @@
 #include <unistd.h>
 #include <fcntl.h>
 
+static void h5_quiet(void) { H5Eset_auto2(H5E_DEFAULT, NULL, NULL); }
+
 /* ---------------- attributes ---------------- */
 static void attr_del(hid_t loc, const char *name) { if (H5Aexists(loc, name) > 0) H5Adelete(loc, name); }
 /* one scalar attribute (replacing any old one) of file type ft from *v in memory type mt */
@@ -167,19 +169,160 @@ static int write_profiles(hid_t f, Run *R)
     return rc;
 }
 
+/* docs section 4: spin-up, warm start, steady criterion */
+static int write_protocol_attrs(hid_t f, Run *R)
+{
+    const Params *P = &R->S.P;
+    const SteadyCheck *c = &R->st.last;
+    int v = R->final_verdict >= 0 ? R->final_verdict : c->verdict;
+    char proto[4096];
+    protocol_text(R, proto, sizeof proto);
+    int rc = 0;
+    rc |= attr_d(f, "spin_up_ke", P->init[0] ? 0.0 : P->spin_up_ke) | attr_d(f, "t_switch", R->t_switch)
+        | attr_d(f, "ke_at_switch", R->ke_at_switch) | attr_s(f, "protocol", proto)
+        | attr_s(f, "init_file", P->init) | attr_s(f, "init_model", R->init_model)
+        | attr_d(f, "init_t", R->init_t) | attr_d(f, "init_max_shift", R->init_max_shift);
+    rc |= attr_d(f, "t_steady", R->st.t_steady) | attr_s(f, "steady_verdict", steady_name(v))
+        | attr_d(f, "steady_t_check", c->t) | attr_d(f, "steady_ke_mean", c->ke.mean)
+        | attr_d(f, "steady_ke_drift", c->ke.drift) | attr_d(f, "steady_ke_drift_err", c->ke.err)
+        | attr_d(f, "steady_vx_mean", c->vx.mean) | attr_d(f, "steady_vx_drift", c->vx.drift)
+        | attr_d(f, "steady_vx_drift_err", c->vx.err);
+    rc |= attr_d(f, "steady_window", P->steady_window) | attr_d(f, "steady_tol", P->steady_tol)
+        | attr_d(f, "steady_z", P->steady_z) | attr_b(f, "until_steady", P->until_steady)
+        | attr_d(f, "t_max", P->until_steady ? P->t_max : P->t_end)
+        | attr_d(f, "block_length", P->until_steady ? P->block_length : (P->t_end - P->t_avg_start) / P->n_blocks)
+        | attr_i(f, "steady_windows_dropped", R->n_discarded) | attr_d(f, "t_dropped_window", R->t_discarded);
+    return rc;
+}
+
+/* /initial_state or /final_state (docs section 4.2): the state at S->t, x and z (box: all) wrapped */
+static int write_state(hid_t f, Run *R, const char *name)
+{
+    Sim *S = &R->S;
+    int N = S->N, rc = 0;
+    double *pos = malloc((size_t)3 * N * sizeof(double)), *vel = malloc((size_t)3 * N * sizeof(double));
+    if (!pos || !vel) { free(pos); free(vel); return -1; }
+    for (int i = 0; i < N; i++) {
+        double *p = pos + 3 * i;
+        sim_pos(S, i, S->t, p);
+        sim_vel(S, i, S->t, vel + 3 * i);
+        if (S->geo == GEO_BOX) p[1] += S->yoff[i];
+        for (int a = 0; a < 3; a++) {
+            if (!S->per[a]) continue;
+            p[a] -= S->L[a] * floor(p[a] / S->L[a]);
+            if (p[a] >= S->L[a]) p[a] -= S->L[a];
+        }
+    }
+    if (H5Lexists(f, name, H5P_DEFAULT) > 0) H5Ldelete(f, name, H5P_DEFAULT);
+    hid_t g = H5Gcreate2(f, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    if (g < 0) { free(pos); free(vel); return -1; }
+    hsize_t d[2] = {(hsize_t)N, 3};
+    char proto[4096];
+    protocol_text(R, proto, sizeof proto);
+    rc |= put(g, "pos", 2, d, pos) | put(g, "vel", 2, d, vel);
+    rc |= attr_d(g, "t", S->t) | attr_s(g, "model", "hard") | attr_d(g, "theta_deg", S->switched ? S->P.theta : S->P.theta_start)
+        | attr_i(g, "lx", S->P.lx) | attr_i(g, "lz", S->P.lz) | attr_i(g, "n_flow", N) | attr_s(g, "protocol", proto);
+    H5Gclose(g);
+    free(pos); free(vel);
+    return rc;
+}
+
+static int read_str_attr(hid_t loc, const char *name, char *out, size_t n)
+{
+    out[0] = 0;
+    if (H5Aexists(loc, name) <= 0) return -1;
+    hid_t a = H5Aopen(loc, name, H5P_DEFAULT), ty = H5Aget_type(a);
+    int rc = -1;
+    if (H5Tget_class(ty) == H5T_STRING) {
+        if (H5Tis_variable_str(ty) > 0) {
+            char *s = NULL;
+            hid_t mt = H5Tcopy(H5T_C_S1);
+            H5Tset_size(mt, H5T_VARIABLE);
+            H5Tset_cset(mt, H5Tget_cset(ty));
+            if (H5Aread(a, mt, &s) >= 0 && s) { snprintf(out, n, "%s", s); rc = 0; }
+            if (s) H5free_memory(s);
+            H5Tclose(mt);
+        } else {
+            size_t sz = H5Tget_size(ty);
+            char *buf = calloc(sz + 1, 1);
+            if (buf && H5Aread(a, ty, buf) >= 0) { snprintf(out, n, "%s", buf); rc = 0; }
+            free(buf);
+        }
+    }
+    H5Tclose(ty); H5Aclose(a);
+    return rc;
+}
+static int read_num_attr(hid_t loc, const char *name, double *v)
+{
+    if (H5Aexists(loc, name) <= 0) return -1;
+    hid_t a = H5Aopen(loc, name, H5P_DEFAULT);
+    int rc = H5Aread(a, H5T_NATIVE_DOUBLE, v) < 0 ? -1 : 0;
+    H5Aclose(a);
+    return rc;
+}
+
+int h5_read_state(const char *path, InitState *st, char *err, size_t errlen)
+{
+    h5_quiet();
+    memset(st, 0, sizeof *st);
+    hid_t f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (f < 0) { snprintf(err, errlen, "--init %s: cannot be read as HDF5", path); return -1; }
+    int rc = -1;
+    hid_t g = H5Lexists(f, "final_state", H5P_DEFAULT) > 0 ? H5Gopen2(f, "final_state", H5P_DEFAULT) : -1;
+    hid_t dp = -1, dv = -1;
+    double t, lx, lz;
+    if (g < 0 || H5Lexists(g, "pos", H5P_DEFAULT) <= 0 || H5Lexists(g, "vel", H5P_DEFAULT) <= 0) {
+        snprintf(err, errlen, "--init %s: no /final_state (pos, vel) to start from", path); goto out;
+    }
+    if (read_num_attr(g, "t", &t) || read_num_attr(g, "lx", &lx) || read_num_attr(g, "lz", &lz)
+        || read_str_attr(g, "model", st->model, sizeof st->model)) {
+        snprintf(err, errlen, "--init %s: /final_state lacks one of its attributes t, lx, lz, model", path); goto out;
+    }
+    read_str_attr(g, "protocol", st->protocol, sizeof st->protocol);
+    dp = H5Dopen2(g, "pos", H5P_DEFAULT); dv = H5Dopen2(g, "vel", H5P_DEFAULT);
+    hsize_t dims[2] = {0, 0}, dv2[2] = {0, 0};
+    hid_t sp = H5Dget_space(dp), sv = H5Dget_space(dv);
+    int rk = H5Sget_simple_extent_ndims(sp), rv = H5Sget_simple_extent_ndims(sv);
+    if (rk == 2) H5Sget_simple_extent_dims(sp, dims, NULL);
+    if (rv == 2) H5Sget_simple_extent_dims(sv, dv2, NULL);
+    H5Sclose(sp); H5Sclose(sv);
+    if (rk != 2 || rv != 2 || dims[1] != 3 || dims[0] != dv2[0] || dv2[1] != 3 || dims[0] == 0 || dims[0] > 100000000) {
+        snprintf(err, errlen, "--init %s: /final_state pos and vel are not two (N, 3) arrays", path); goto out;
+    }
+    st->n = (int)dims[0]; st->lx = (int)lx; st->lz = (int)lz; st->t = t;
+    st->pos = malloc((size_t)3 * st->n * sizeof(double));
+    st->vel = malloc((size_t)3 * st->n * sizeof(double));
+    if (!st->pos || !st->vel) { snprintf(err, errlen, "--init %s: out of memory", path); goto out; }
+    if (H5Dread(dp, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, st->pos) < 0
+        || H5Dread(dv, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, st->vel) < 0) {
+        snprintf(err, errlen, "--init %s: cannot read /final_state", path); goto out;
+    }
+    for (size_t k = 0; k < (size_t)3 * st->n; k++)
+        if (!isfinite(st->pos[k]) || !isfinite(st->vel[k])) { snprintf(err, errlen, "--init %s: /final_state holds non-finite values", path); goto out; }
+    rc = 0;
+out:
+    if (dp >= 0) H5Dclose(dp);
+    if (dv >= 0) H5Dclose(dv);
+    if (g >= 0) H5Gclose(g);
+    H5Fclose(f);
+    if (rc) { free(st->pos); free(st->vel); st->pos = st->vel = NULL; }
+    return rc;
+}
+
 static int write_attrs(hid_t f, Run *R)
 {
     Sim *S = &R->S;
     const Params *P = &S->P;
     int rc = 0;
-    rc |= attr_i(f, "schema_version", 1) | attr_s(f, "model", "hard") | attr_s(f, "created_by", ED_VERSION);
+    rc |= attr_i(f, "schema_version", ED_SCHEMA_VERSION) | attr_s(f, "model", "hard") | attr_s(f, "created_by", ED_VERSION);
     rc |= attr_s(f, "git_commit", R->git) | attr_s(f, "geometry", P->geometry == GEO_BOX ? "box" : "chute");
     rc |= attr_d(f, "theta_deg", P->theta) | attr_d(f, "theta_start_deg", P->theta_start)
         | attr_d(f, "t_start", P->t_start) | attr_d(f, "e", P->e);
     rc |= attr_i(f, "lx", P->lx) | attr_i(f, "lz", P->lz) | attr_i(f, "layers", P->layers)
         | attr_i(f, "n_flow", S->N) | attr_i(f, "n_base", S->nbase) | attr_i(f, "seed", (int64_t)P->seed);
     rc |= attr_d(f, "holdup", S->N / S->M.area);
-    rc |= attr_d(f, "t_avg_start", P->t_avg_start) | attr_d(f, "t_end", P->t_end)
+    int win = !P->until_steady || R->window_open;
+    rc |= attr_d(f, "t_avg_start", win ? P->t_avg_start : NAN) | attr_d(f, "t_end", win ? P->t_end : NAN)
         | attr_d(f, "dt_series", P->dt_series) | attr_d(f, "dt_sample", P->dt_sample)
         | attr_i(f, "n_blocks", P->n_blocks) | attr_d(f, "y_top", S->M.y_top)
         | attr_d(f, "tc", P->tc) | attr_s(f, "tc_mode", P->tc_mode == TC_PAIR ? "pair" : "particle")
@@ -202,12 +345,12 @@ static int write_attrs(hid_t f, Run *R)
                 | attr_d(f, "collisions_per_particle_per_time", 2.0 * M->box_ncoll / (S->N * win));
         }
     }
+    rc |= write_protocol_attrs(f, R);
     rc |= attr_s(f, "stop_reason", R->stop_reason);        /* "" unless stopped (docs §3) */
     rc |= attr_b(f, "complete", R->complete);
     return rc;
 }
 
-static void h5_quiet(void) { H5Eset_auto2(H5E_DEFAULT, NULL, NULL); }
 
 int h5_create(Run *R, char *err, size_t errlen)
 {
@@ -217,9 +360,10 @@ int h5_create(Run *R, char *err, size_t errlen)
         snprintf(err, errlen, "cannot create --out %s: %s", R->S.P.out, errno ? strerror(errno) : "HDF5 error");
         return -1;
     }
-    int rc = write_attrs(f, R);
+    int rc = write_attrs(f, R) | write_state(f, R, "initial_state") | write_state(f, R, "final_state");
     hid_t gt = group(f, "timeseries"), gd = group(f, "diffusion");
-    hid_t ds[7];
+    hid_t ds[8];
+    ds[7] = ext_create(gt, "vx_mean", H5T_IEEE_F64LE, 1, 1, 1024, 1);
     ds[0] = ext_create(gt, "t", H5T_IEEE_F64LE, 1, 1, 1024, 1);
     ds[1] = ext_create(gt, "ke_per_particle", H5T_IEEE_F64LE, 1, 1, 1024, 1);
     ds[2] = ext_create(gt, "T", H5T_IEEE_F64LE, 1, 1, 1024, 1);
@@ -228,7 +372,7 @@ int h5_create(Run *R, char *err, size_t errlen)
     ds[5] = ext_create(gd, "t", H5T_IEEE_F64LE, 1, 1, 1024, 1);
     hsize_t ch = (hsize_t)(65536 / R->S.N) + 1;
     ds[6] = ext_create(gd, "y", H5T_IEEE_F64LE, 2, (hsize_t)R->S.N, ch, 1);
-    for (int k = 0; k < 7; k++) { if (ds[k] < 0) rc = -1; else H5Dclose(ds[k]); }
+    for (int k = 0; k < 8; k++) { if (ds[k] < 0) rc = -1; else H5Dclose(ds[k]); }
     H5Gclose(gt); H5Gclose(gd);
     if (H5Fclose(f) < 0) rc = -1;
     if (rc) { snprintf(err, errlen, "cannot write --out %s", R->S.P.out); unlink(R->S.P.out); return -1; }
@@ -250,9 +394,9 @@ int h5_flush(Run *R, char *err, size_t errlen)
         snprintf(err, errlen, "out of memory writing %s", R->S.P.out);
         return -1;
     }
-    const char *dn[3] = {"t", "ke_per_particle", "T"};
-    for (int c = 0; c < 3; c++) {
-        for (hsize_t k = 0; k < n; k++) col[k] = R->ts_d[3 * k + c];
+    const char *dn[4] = {"t", "ke_per_particle", "T", "vx_mean"};
+    for (int c = 0; c < 4; c++) {
+        for (hsize_t k = 0; k < n; k++) col[k] = R->ts_d[4 * k + c];
         rc |= ext_append(gt, dn[c], H5T_NATIVE_DOUBLE, 1, 1, n, col);
     }
     const char *in[2] = {"collisions", "tc_elastic"};
@@ -261,13 +405,20 @@ int h5_flush(Run *R, char *err, size_t errlen)
         rc |= ext_append(gt, in[c], H5T_NATIVE_INT64, 1, 1, n, icol);
     }
     free(col); free(icol);
+    if (R->df_reset) {              /* a dropped averaging window: its frames and profiles go */
+        rc |= ext_truncate(gd, "t", 0, 1, 1) | ext_truncate(gd, "y", 0, (hsize_t)R->S.N, 2);
+        if (H5Lexists(f, "profiles", H5P_DEFAULT) > 0 && H5Ldelete(f, "profiles", H5P_DEFAULT) < 0) rc = -1;
+        R->df_frames = 0;
+    }
     rc |= ext_append(gd, "t", H5T_NATIVE_DOUBLE, 1, 1, (hsize_t)R->df_n, R->df_t);
     rc |= ext_append(gd, "y", H5T_NATIVE_DOUBLE, 2, (hsize_t)R->S.N, (hsize_t)R->df_n, R->df_y);
     H5Gclose(gt); H5Gclose(gd);
     if (R->nb_done > 0) rc |= write_profiles(f, R);
+    rc |= write_state(f, R, "final_state");
     rc |= write_attrs(f, R);
     if (H5Fclose(f) < 0) rc = -1;
     if (rc) { snprintf(err, errlen, "writing %s failed", R->S.P.out); return -1; }
+    R->df_reset = 0;
     R->ts_rows += R->ts_n; R->ts_n = 0;
     R->df_frames += R->df_n; R->df_n = 0;
     return 0;
@@ -282,8 +433,8 @@ int h5_truncate(Run *R, char *err, size_t errlen)
     int rc = 0;
     hid_t gt = H5Gopen2(f, "timeseries", H5P_DEFAULT), gd = H5Gopen2(f, "diffusion", H5P_DEFAULT);
     if (gt < 0 || gd < 0) rc = -1;
-    const char *nm[5] = {"t", "ke_per_particle", "T", "collisions", "tc_elastic"};
-    for (int c = 0; c < 5 && !rc; c++) rc |= ext_truncate(gt, nm[c], (hsize_t)R->ts_rows, 1, 1);
+    const char *nm[6] = {"t", "ke_per_particle", "T", "collisions", "tc_elastic", "vx_mean"};
+    for (int c = 0; c < 6 && !rc; c++) rc |= ext_truncate(gt, nm[c], (hsize_t)R->ts_rows, 1, 1);
     if (!rc) rc |= ext_truncate(gd, "t", (hsize_t)R->df_frames, 1, 1);
     if (!rc) rc |= ext_truncate(gd, "y", (hsize_t)R->df_frames, (hsize_t)R->S.N, 2);
     if (gt >= 0) H5Gclose(gt);
@@ -309,7 +460,7 @@ int h5_is_complete(const char *path)
 }
 
 /* ---------------- checkpoint ---------------- */
-#define CK_MAGIC "EDCKPT03"
+#define CK_MAGIC "EDCKPT04"
 typedef struct { FILE *f; uint64_t h; int rd, bad; } Ck;
 static void ck_io(Ck *c, void *p, size_t n)
 {
@@ -343,6 +494,20 @@ static void ck_body(Ck *c, Run *R, Params *P)
     CKV(c, M->box_kin); CKV(c, M->box_vir); CKV(c, M->box_T); CKV(c, M->box_ns); CKV(c, M->box_ncoll); CKV(c, M->n_seen); CKV(c, M->n_above);
     CKV(c, R->k_series); CKV(c, R->k_sample); CKV(c, R->k_ckpt); CKV(c, R->ts_rows); CKV(c, R->df_frames);
     CKV(c, R->nb_done); CKV(c, R->wall_used); CKV(c, R->win_events); CKV(c, R->win_coll); CKV(c, R->win_wall);
+    CKV(c, R->t_stop); CKV(c, R->n_series); CKV(c, R->t_switch); CKV(c, R->ke_at_switch); CKV(c, R->window_open);
+    CKV(c, R->init_model); CKV(c, R->protocol_src); CKV(c, R->init_t); CKV(c, R->init_max_shift);
+    CKV(c, R->n_discarded); CKV(c, R->df_reset); CKV(c, R->t_discarded);
+    SteadyTrack *k = &R->st;
+    CKV(c, k->t_switch); CKV(c, k->window); CKV(c, k->tol); CKV(c, k->z); CKV(c, k->dt_series);
+    CKV(c, k->t_steady); CKV(c, k->n_checks); CKV(c, k->last);
+    int64_t ns = k->s.n;
+    CKV(c, ns);
+    if (c->bad) return;
+    if (c->rd) {
+        if (ns < 0 || ns > 100000000 || series_reserve(&k->s, ns)) { c->bad = 1; return; }
+        k->s.n = ns;
+    }
+    CKA(c, k->s.t, ns); CKA(c, k->s.ke, ns); CKA(c, k->s.vx, ns);
 }
 
 int ckpt_write(Run *R, char *err, size_t errlen)

@@ -1,6 +1,7 @@
 #ifndef RUN_H
 #define RUN_H
 #include "sim.h"
+#include "steady.h"
 
 typedef struct Run {
     Sim S;
@@ -20,7 +21,28 @@ typedef struct Run {
     /* averaging-window speed figures */
     int64_t win_events, win_coll;
     double win_wall;
+    /* protocol (docs/data-format.md section 4) */
+    double t_stop;                        /* end of the run: t_end, or t_max until the window opens */
+    double t_switch, ke_at_switch;        /* end of the spin-up (NaN before) */
+    int window_open;                      /* until-steady: the averaging window has opened */
+    int final_verdict;                    /* -1: the last check's; else set by a stop */
+    SteadyTrack st;
+    char init_model[32], protocol_src[2048];
+    double init_t, init_max_shift;
+    /* until-steady: averaging windows that failed their final check and were dropped */
+    int n_discarded, df_reset;            /* df_reset: /diffusion and /profiles to be emptied */
+    double t_discarded;                   /* start of the last dropped window (NaN if none) */
 } Run;
+
+/* a state group read for --init (docs section 4.2) */
+typedef struct {
+    double *pos, *vel;                    /* [3n], owned */
+    int n, lx, lz;
+    double t;
+    char model[32], protocol[2048];
+} InitState;
+int h5_read_state(const char *path, InitState *st, char *err, size_t errlen);
+void protocol_text(const Run *R, char *out, size_t n);
 
 int h5_create(Run *R, char *err, size_t errlen);
 int h5_flush(Run *R, char *err, size_t errlen);

@@ -19,6 +19,10 @@ void params_default(Params *P)
     P->n_blocks = 5; P->y_top = 0.0; P->tc = 1e-5; P->tc_mode = TC_PARTICLE;
     P->geometry = GEO_CHUTE; P->n = 1372; P->nu = 0.3; P->checkpoint_every = 10.0;
     P->collapse_rate = 1e5; P->max_tc_fraction = 0.5;
+    /* docs/data-format.md section 4: the energetic start, the criterion's defaults */
+    P->t_start = 100.0; P->spin_up_ke = 50.0;
+    P->until_steady = 0; P->t_max = 3000.0; P->block_length = 100.0;
+    P->steady_window = 200.0; P->steady_tol = 0.05; P->steady_z = 3.0;
 }
 
 /* ---------------- lazy states ---------------- */
@@ -312,6 +316,18 @@ int sim_init(Sim *S, const Params *P, char *err, size_t errlen)
 oom:
     snprintf(err, errlen, "out of memory");
     return -1;
+}
+
+/* replace the initial state (warm start, docs section 4.2): positions in the primary cell */
+void sim_set_state(Sim *S, const double *pos, const double *vel)
+{
+    for (int i = 0; i < S->N; i++) {
+        for (int a = 0; a < 3; a++) { S->x[3*i+a] = pos[3*i+a]; S->v[3*i+a] = vel[3*i+a]; }
+        S->t0[i] = S->t;
+        S->yoff[i] = 0.0;
+        cell_coord_init(S, i);
+    }
+    sim_rebuild(S);
 }
 
 void sim_free(Sim *S)

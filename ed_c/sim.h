@@ -116,6 +116,7 @@ static inline void base_centre(const Sim *S, int b, double c[3])
 void params_default(Params *P);
 void sim_pos(const Sim *S, int i, double t, double out[3]);
 void sim_vel(const Sim *S, int i, double t, double out[3]);
+void sim_set_state(Sim *S, const double *pos, const double *vel);   /* warm start at S->t */
 void sim_rebuild(Sim *S);            /* sync all to S->t, normalise images, rebuild cells+events */
 void sim_set_gravity(Sim *S, double theta_deg);     /* initial gravity only */
 void sim_switch_gravity(Sim *S, double theta_deg);  /* mid-run: sync, set, rebuild */

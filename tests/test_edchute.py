@@ -96,7 +96,7 @@ def test_schema(short_run):
     with h5py.File(short_run, "r") as f:
         for a in ROOT_ATTRS:
             assert a in f.attrs, a
-        assert f.attrs["model"] == "hard" and f.attrs["schema_version"] == 1
+        assert f.attrs["model"] == "hard" and f.attrs["schema_version"] == 2
         assert bool(f.attrs["complete"]) and f.attrs["geometry"] == "chute"
         assert f.attrs["stop_reason"] == ""                      # written, empty, when not stopped
         N = int(f.attrs["n_flow"])
@@ -187,7 +187,9 @@ def _same_files(a, b, skip=("wall_seconds",)):
         assert set(fa.attrs) - skip == set(fb.attrs) - skip
         for k in fa.attrs:
             if k not in skip:
-                assert np.array_equal(fa.attrs[k], fb.attrs[k]), k
+                x, y = fa.attrs[k], fb.attrs[k]
+                nan_ok = np.asarray(x).dtype.kind == "f"
+                assert np.array_equal(x, y, equal_nan=nan_ok), k
         names = []
         fa.visititems(lambda n, o: names.append(n) if isinstance(o, h5py.Dataset) else None)
         assert len(names) > 90
@@ -198,7 +200,7 @@ def _same_files(a, b, skip=("wall_seconds",)):
 
 
 def test_resume_after_kill(exe, tmp_path):
-    args = ["--t-avg-start", "15", "--t-end", "25", "--checkpoint-every", "2", "--quiet"]
+    args = ["--t-start", "10", "--t-avg-start", "15", "--t-end", "25", "--checkpoint-every", "2", "--quiet"]
     full = tmp_path / "full.h5"
     r = run(exe, ["--out", str(full)] + args)
     assert r.returncode == 0, r.stderr
@@ -237,7 +239,7 @@ def test_output_does_not_depend_on_vector_width(exe, tmp_path):
             (src / f.name).write_bytes(f.read_bytes())
     subprocess.run(["make", "-s", "-C", str(src), "edchute", "ARCH="], check=True)
     portable = str(src / "edchute")
-    cases = {"chute": ["--t-avg-start", "10", "--t-end", "13", "--checkpoint-every", "5", "--quiet"],
+    cases = {"chute": ["--t-start", "10", "--t-avg-start", "10", "--t-end", "13", "--checkpoint-every", "5", "--quiet"],
              "box": ["--geometry", "box", "--n", "1372", "--nu", "0.5", "--e", "0.95",
                      "--t-avg-start", "1", "--t-end", "3", "--dt-sample", "0.5", "--n-blocks", "2",
                      "--quiet"]}

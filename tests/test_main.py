@@ -30,6 +30,20 @@ def test_help_explains_units():
         assert r.returncode == 0 and "m = d = g = 1" in r.stdout and "√(d/g)" in r.stdout
 
 
+def test_report_options():
+    r = cli("report", "--help")
+    assert "--window" in r.stdout and "--basins" in r.stdout and "--steady-tol" not in r.stdout
+
+
+def test_report_steady_tol_is_gone(tmp_path):
+    out = tmp_path / "rep"
+    r = cli("report", "x.h5", "-o", out, "--steady-tol", "0.1")
+    assert r.returncode == 2 and not out.exists()
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--steady-tol is no longer an option of report" in lines[0]
+    assert "steady_tol" in lines[0]
+
+
 def test_profiles_then_report(run_file, tmp_path):
     prof = tmp_path / "p.h5"
     r = cli("profiles", run_file, "-o", prof, "--n-blocks", 5)
@@ -39,6 +53,15 @@ def test_profiles_then_report(run_file, tmp_path):
     r = cli("report", prof, "-o", tmp_path / "rep")
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "rep" / "index.html").is_file()
+    # the optional inputs: a window result and two files for the basins (a run file is read too)
+    from analysis.window import Edge, Point, write_result
+
+    js = tmp_path / "w.json"
+    write_result(str(js), "soft", "soft", [Point(14.5, 1, "steady", "steady", ke=1.0)], [Edge("lower", 1)])
+    r = cli("report", prof, "-o", tmp_path / "rep2", "--window", js, "--basins", run_file, prof)
+    assert r.returncode == 0, r.stderr
+    page = (tmp_path / "rep2" / "index.html").read_text(encoding="utf-8")
+    assert 'id="window_theta"' in page and 'id="two_basins"' in page
 
 
 @pytest.mark.parametrize("case", ["missing", "schema", "not_run", "unwritable", "not_profile"])

@@ -109,3 +109,121 @@ def test_chunked_processing_gives_the_same_profiles(synthetic_run):
     many = strip_profiles(run, frames, b[frames], 0.1, 10.0, 5, chunk=4)
     for k, v in one.data.items():
         np.testing.assert_allclose(many.data[k], v, rtol=1e-10, atol=1e-13, equal_nan=True)  # summation order
+
+
+# ------------------------------------- frames jittered around the block edges (YADE sampling)
+
+
+def _rewrite_times(path, t, **attrs):
+    import h5py
+    with h5py.File(path, "r+") as f:
+        f["snapshots/t"][...] = t
+        for k, v in attrs.items():
+            f.attrs[k] = v
+
+
+def test_jittered_frames_one_per_block(tmp_path):
+    """--t-avg-start 1.5 --t-end 2 --dt-snapshot 0.1, 5 blocks: six frames on the block edges,
+    recorded up to 0.4·dt_snapshot early or late, fill every block (the last holds two)."""
+    path = tmp_path / "run.h5"
+    synthetic_chute_run(path, n_frames=6, n=40)
+    jitter = 0.04 * np.array([1, -1, -1, -1, -1, 1])
+    _rewrite_times(path, 1.5 + 0.1 * np.arange(6) + jitter, t_avg_start=1.5, t_end=2.0,
+                   dt_snapshot=0.1)
+    run = read_run(path)
+    prof = profiles_from_run(run, n_blocks=5)
+    assert prof.attrs["n_frames"] == 6
+    assert np.all(np.isfinite(prof.groups["coarse"].data["n_err"]))
+    # and with the jitter of a YADE step only (the case `analysis profiles` used to refuse)
+    _rewrite_times(path, 1.5 + 0.1 * np.arange(6) - 3e-5, t_avg_start=1.5, t_end=2.0, dt_snapshot=0.1)
+    assert profiles_from_run(read_run(path), n_blocks=5).attrs["n_frames"] == 6
+
+
+def test_without_dt_snapshot_the_raw_times_decide(tmp_path):
+    import h5py
+    path = tmp_path / "run.h5"
+    synthetic_chute_run(path, n_frames=10, n=40)
+    with h5py.File(path, "r+") as f:
+        del f.attrs["dt_snapshot"]
+    prof = profiles_from_run(read_run(path))
+    assert prof.attrs["n_frames"] == 10
+
+
+# --------------------------------------------- §4 items carried from the run file when present
+
+PROTOCOL = {
+    "spin_up_ke": 50.0, "t_switch": 36.5, "ke_at_switch": 50.2, "protocol": "soft seed=1: theta 30",
+    "init_file": "", "init_model": "", "init_t": 0.0, "init_max_shift": 0.0, "t_steady": 0.4,
+    "steady_verdict": "steady", "steady_t_check": 0.9, "steady_ke_mean": 2.5,
+    "steady_ke_drift": 0.01, "steady_ke_drift_err": 0.02, "steady_vx_mean": 3.0,
+    "steady_vx_drift": 0.001, "steady_vx_drift_err": 0.002, "steady_window": 100.0,
+    "steady_tol": 0.03, "steady_z": 3.0, "until_steady": np.int8(1), "t_max": 3000.0,
+    "block_length": 100.0,
+}
+
+
+def test_states_protocol_attrs_and_vx_mean_are_carried(tmp_path):
+    import h5py
+    from analysis.schema import read_profile, write_profile
+
+    path = tmp_path / "run.h5"
+    synthetic_chute_run(path, n_frames=10, n=40)
+    rng = np.random.default_rng(2)
+    states = {}
+    with h5py.File(path, "r+") as f:
+        for k, v in PROTOCOL.items():
+            if isinstance(v, str):
+                f.attrs.create(k, v, dtype=h5py.string_dtype("utf-8"))
+            else:
+                f.attrs[k] = v
+        f["timeseries/vx_mean"] = rng.normal(size=f["timeseries/t"].shape)
+        vx = f["timeseries/vx_mean"][()]
+        for name, t in (("initial_state", 0.0), ("final_state", 0.9)):
+            pos, vel = rng.uniform(0, 5, (40, 3)), rng.normal(size=(40, 3))
+            g = f.create_group(name)
+            g["pos"], g["vel"] = pos, vel
+            g.attrs.update({"t": t, "model": "soft", "theta_deg": 14.5, "lx": 5, "lz": 5, "n_flow": 40})
+            g.attrs.create("protocol", "soft seed=1", dtype=h5py.string_dtype("utf-8"))
+            states[name] = (pos, vel)
+    run = read_run(path)
+    assert set(run.states) == {"initial_state", "final_state"}
+    prof = profiles_from_run(run)
+    out = tmp_path / "p.h5"
+    write_profile(out, prof)
+    back = read_profile(out)
+    for k, v in PROTOCOL.items():
+        assert back.attrs[k] == (v if isinstance(v, str) else pytest.approx(float(v))), k
+    np.testing.assert_array_equal(back.timeseries["vx_mean"], vx)
+    for name, (pos, vel) in states.items():
+        s = back.states[name]
+        np.testing.assert_array_equal(s.pos, pos)
+        np.testing.assert_array_equal(s.vel, vel)
+        assert s.attrs["n_flow"] == 40 and s.attrs["model"] == "soft" and s.attrs["protocol"] == "soft seed=1"
+    with h5py.File(out) as f:
+        assert f["final_state/pos"].shape == (40, 3) and f.attrs["steady_verdict"] == "steady"
+
+
+def test_absent_items_are_skipped(tmp_path):
+    from analysis.schema import read_profile, write_profile
+
+    path = tmp_path / "run.h5"
+    synthetic_chute_run(path, n_frames=10, n=40)
+    prof = profiles_from_run(read_run(path))
+    assert prof.states == {} and not any(k in prof.attrs for k in PROTOCOL)
+    assert "vx_mean" not in prof.timeseries
+    write_profile(tmp_path / "p.h5", prof)
+    back = read_profile(tmp_path / "p.h5")
+    assert back.states == {}
+
+
+def test_run_with_a_bad_state_group_is_refused(tmp_path):
+    import h5py
+    from analysis.errors import AnalysisError
+
+    path = tmp_path / "run.h5"
+    synthetic_chute_run(path, n_frames=10, n=40)
+    with h5py.File(path, "r+") as f:
+        f["final_state/pos"] = np.zeros((39, 3))
+        f["final_state/vel"] = np.zeros((39, 3))
+    with pytest.raises(AnalysisError, match="final_state"):
+        read_run(path)

@@ -4,6 +4,7 @@ import re
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from analysis.report import FIGURE_IDS, build_report
@@ -31,6 +32,7 @@ def test_full_report_has_every_figure(fixtures, tmp_path):
     html = (out / "index.html").read_text(encoding="utf-8")
     secs = sections(html)
     secs.pop("runs")
+    secs.pop("steadiness")
     assert set(secs) == set(FIGURE_IDS)
     for fig_id, body in secs.items():
         assert "No input" not in body, fig_id
@@ -42,7 +44,10 @@ def test_full_report_has_every_figure(fixtures, tmp_path):
     for fig_id in ("fig06_vx", "fig10_11_balances", "fig12_15_closures", "fig17_Dyy", "continuum_vs_particles"):
         assert "max |rel. dev.|" in secs[fig_id] and "within combined error bars" in secs[fig_id]
     assert re.search(r"p = -?\d\.\d+ ± \d", secs["fig05_contacts_vs_k"])
-    assert re.search(r"(steady|stopping|accelerating)", secs["fig04_ke"])
+    # the fixtures record no verdict and have no vx_mean series: said so, and marked everywhere
+    assert "no verdict (no vx_mean series)" in secs["fig04_ke"]
+    assert '<span class="notsteady">[NO VERDICT]</span>' in secs["fig06_vx"]
+    assert "steady solution (converged)" in html
     # provenance: every input file and its code version are named
     for p in fixtures:
         assert p.name in html
@@ -122,3 +127,182 @@ def test_run_stopped_before_averaging_appears_in_fig04_only(fixtures, tmp_path):
         del f["timeseries"]
     with pytest.raises(AnalysisError, match="neither /profiles nor /timeseries"):
         read_profile(stopped)
+
+
+# ----------------------------------------------------------------------- steadiness (§4.3)
+
+NAN = float("nan")
+T = np.arange(0.0, 100.0 + 1e-9, 0.5)
+
+
+def series_file(path: Path, ke, vx=None, profiles_from: Path | None = None, **attrs) -> Path:
+    """A small hard run file written directly: root attributes + /timeseries (t, ke_per_particle and,
+    unless vx is False, vx_mean); with profiles_from, the /profiles of that fixture are copied in."""
+    import shutil
+
+    import h5py
+
+    from contract.profile_file import set_attr
+
+    a = {"schema_version": 2, "model": "hard", "theta_deg": 14.5, "e": 0.9, "seed": 7, "complete": 1,
+         "stop_reason": "", "until_steady": 1, "t_avg_start": NAN, "t_end": NAN, "dt_series": 0.5,
+         "steady_window": 20.0, "steady_tol": 0.05, "steady_z": 3.0, "t_switch": 10.0, "spin_up_ke": 0.0,
+         "ke_at_switch": float(ke[20]), "steady_windows_dropped": 0, "git_commit": "test",
+         "protocol": f"hard seed=7: test series {path.stem}"}
+    a.update(attrs)
+    if profiles_from is not None:
+        shutil.copy(profiles_from, path)
+    with h5py.File(path, "r+" if profiles_from is not None else "w") as f:
+        for k, v in a.items():
+            if k in f.attrs:
+                del f.attrs[k]
+            set_attr(f, k, v)
+        if "timeseries" in f:
+            del f["timeseries"]
+        g = f.create_group("timeseries")
+        g["t"] = T
+        g["ke_per_particle"] = np.asarray(ke, dtype=float)
+        if vx is not False:
+            g["vx_mean"] = np.asarray(vx if vx is not None else np.full(T.shape, 2.0), dtype=float)
+    return path
+
+
+def flat(level: float, seed: int = 0) -> np.ndarray:
+    return level * (1.0 + 0.01 * np.random.default_rng(seed).standard_normal(T.size))
+
+
+RECORDED_STOPPING = {"steady_verdict": "stopping", "steady_t_check": 100.0, "t_steady": NAN,
+                     "steady_ke_mean": 4.0, "steady_ke_drift": -0.8, "steady_ke_drift_err": 0.05,
+                     "steady_vx_mean": 2.0, "steady_vx_drift": -0.1, "steady_vx_drift_err": 0.01}
+
+
+def test_verdict_table_marks_a_non_steady_input(fixtures, tmp_path):
+    hard = fixtures[0]
+    # a run with profiles whose recorded verdict is accelerating, and one that never became steady
+    acc = series_file(tmp_path / "acc.h5", flat(5.0), profiles_from=hard, until_steady=0, t_avg_start=0.0,
+                      t_end=2.0, steady_verdict="accelerating", steady_t_check=100.0, t_steady=40.0,
+                      steady_ke_mean=5.0, steady_ke_drift=0.6, steady_ke_drift_err=0.01, steady_vx_mean=2.0,
+                      steady_vx_drift=0.2, steady_vx_drift_err=0.01)
+    stop = series_file(tmp_path / "stop.h5", flat(4.0), **RECORDED_STOPPING)
+    ok = series_file(tmp_path / "ok.h5", flat(5.0, 3), profiles_from=fixtures[1], model="soft", k=2e5,
+                     until_steady=0, t_avg_start=50.0, t_end=100.0, steady_verdict="steady",
+                     steady_t_check=100.0, t_steady=30.0, steady_ke_mean=5.0, steady_ke_drift=0.0,
+                     steady_ke_drift_err=0.05, steady_vx_mean=2.0, steady_vx_drift=0.0,
+                     steady_vx_drift_err=0.01)
+    out = tmp_path / "rep"
+    build_report([str(acc), str(stop), str(ok)], str(out), (0.2, 1.0))
+    html = (out / "index.html").read_text(encoding="utf-8")
+    secs = sections(html)
+    assert html.index('id="steadiness"') < html.index('id="runs"') < html.index('id="fig04_ke"')
+    rows = re.findall(r"<tr>(.*?)</tr>", secs["steadiness"], flags=re.S)
+    row = {name: next(r for r in rows if name in r) for name in ("acc.h5", "stop.h5", "ok.h5")}
+    assert '<span class="notsteady">[NOT STEADY: accelerating]</span>' in row["acc.h5"]
+    assert '<span class="notsteady">[NOT STEADY: stopping]</span>' in row["stop.h5"]
+    assert "NOT STEADY" not in row["ok.h5"] and "<td>steady</td>" in row["ok.h5"]
+    assert "— (never opened)" in row["stop.h5"] and "[50, 100]" in row["ok.h5"]
+    assert "hard seed=7: test series stop" in row["stop.h5"]
+    assert "2 of 3 inputs are not steady" in secs["steadiness"]
+    # the profiles of the accelerating run are marked in the caption, the comparison table and the legend
+    assert "[NOT STEADY: accelerating]" in secs["fig06_vx"]
+    assert "acc.h5" in secs["fig06_vx"] and "stop.h5" not in secs["fig06_vx"]
+    assert "Not steady (or no verdict) here" in secs["fig10_11_balances"]
+    # nothing not steady is called steady
+    assert not re.search(r"\((?:hard|soft)[^)]*\) \(steady\)", html)
+
+
+def test_fig04_shows_the_recorded_verdict(tmp_path):
+    # a flat series that a fit would call steady, but the file records stopping: the record wins
+    stop = series_file(tmp_path / "stop.h5", flat(4.0), **RECORDED_STOPPING)
+    out = tmp_path / "rep"
+    build_report([str(stop)], str(out), (0.2, 1.0))
+    fig4 = sections((out / "index.html").read_text(encoding="utf-8"))["fig04_ke"]
+    assert "[NOT STEADY: stopping]" in fig4 and "verdict stopping (recorded)" in fig4
+    assert "⟨KE/N⟩ = 4" in fig4 and "-20.0 % ± 1.2 %" in fig4          # drift as % of the mean
+    assert "t_switch = 10" in fig4 and "protocol: hard seed=7: test series stop" in fig4
+    assert "recomputed from /timeseries gives steady, not the recorded stopping" in fig4
+    assert (out / "fig04_ke.png").read_bytes()[:8] == PNG
+
+
+def test_fig04_recomputes_a_missing_verdict_with_the_contract(tmp_path):
+    from contract.steady import recorded
+
+    from analysis.timeseries import run_verdict
+
+    ke = flat(6.0, 5)
+    f = series_file(tmp_path / "old.h5", ke)           # no steady_* attributes at all
+    nov = series_file(tmp_path / "novx.h5", ke, vx=False)
+    import h5py
+
+    with h5py.File(f) as h:
+        attrs = dict(h.attrs)
+    t_steady, c = recorded(T, ke, np.full(T.shape, 2.0), attrs)
+    assert c.verdict == "steady"
+    v = run_verdict({k: (x.item() if hasattr(x, "item") else x) for k, x in attrs.items()},
+                    {"t": T, "ke_per_particle": ke, "vx_mean": np.full(T.shape, 2.0)})
+    assert v.verdict == "steady" and v.source == "recomputed from /timeseries" and v.t_steady == t_steady
+    out = tmp_path / "rep"
+    build_report([str(f), str(nov)], str(out), (0.2, 1.0))
+    secs = sections((out / "index.html").read_text(encoding="utf-8"))
+    assert "verdict steady (recomputed from /timeseries)" in secs["fig04_ke"]
+    assert "no verdict (no vx_mean series)" in secs["fig04_ke"]
+    assert "[NO VERDICT]" in secs["steadiness"]
+
+
+def test_window_section_from_a_result_json(fixtures, tmp_path):
+    from analysis.window import Edge, Point, write_result
+
+    pts = [Point(13.0, 1, "stopping", "below"), Point(13.5, 1, "steady", "steady", ke=11.0, nu_bulk=0.5),
+           Point(14.0, 1, "steady", "steady", ke=14.0, nu_bulk=0.45), Point(14.5, 1, "accelerating", "above"),
+           Point(14.25, 1, "not_steady", "open", t_reached=3000.0)]
+    edges = [Edge("lower", 1, 13.0, 13.5, "stopping", "steady"),
+             Edge("upper", 1, 14.0, 14.5, "steady", "accelerating", note="bracket left at this width")]
+    js = tmp_path / "win.json"
+    write_result(str(js), "hard", "hard test", pts, edges)
+    out = tmp_path / "rep"
+    ids = build_report([str(fixtures[0])], str(out), (0.2, 1.0), window=[str(js)])
+    assert "window_theta" in ids
+    sec = sections((out / "index.html").read_text(encoding="utf-8"))["window_theta"]
+    assert "Steady window in θ" in sec and (out / "window_theta.png").read_bytes()[:8] == PNG
+    assert "<td>lower</td><td>1</td><td>13</td><td>stopping</td><td>13.5</td><td>steady</td>" in sec
+    assert "<td>upper</td><td>1</td><td>14</td><td>steady</td><td>14.5</td><td>accelerating</td>" in sec
+    assert "[13, 13.5]°" in sec and "[14, 14.5]°" in sec          # combined edges
+    assert "[NOT STEADY: not_steady]" in sec
+    from analysis.errors import AnalysisError
+
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"model": "hard"}')
+    with pytest.raises(AnalysisError, match="not a window result"):
+        build_report([str(fixtures[0])], str(tmp_path / "rep2"), (0.2, 1.0), window=[str(bad)])
+
+
+def test_two_basins_figure(fixtures, tmp_path):
+    from analysis.errors import AnalysisError
+
+    dense = series_file(tmp_path / "dense.h5", flat(5.0, 1), spin_up_ke=0.0, t_switch=10.0,
+                        protocol="hard seed=7: theta 30 until t=10; theta 14.5 until steady (dense)",
+                        **{**RECORDED_STOPPING, "steady_verdict": "steady", "steady_ke_mean": 5.0,
+                           "steady_ke_drift": 0.01, "t_steady": 40.0})
+    ke_hot = 12.0 + 50.0 * np.exp(-T / 15.0)
+    hot = series_file(tmp_path / "hot.h5", ke_hot, spin_up_ke=50.0, t_switch=2.0, ke_at_switch=55.0,
+                      protocol="hard seed=7: theta 30 until KE/N >= 50 (t=2); theta 14.5 (energetic)",
+                      **{**RECORDED_STOPPING, "steady_ke_mean": 13.0})
+    out = tmp_path / "rep"
+    # energetic first on the command line: the section still puts the dense start first
+    ids = build_report([str(fixtures[0])], str(out), (0.2, 1.0), basins=[str(hot), str(dense)])
+    assert "two_basins" in ids
+    html = (out / "index.html").read_text(encoding="utf-8")
+    sec = sections(html)["two_basins"]
+    assert (out / "two_basins.png").read_bytes()[:8] == PNG
+    assert sec.index("dense.h5") < sec.index("hot.h5")
+    assert "hard dense start" in sec and "hard energetic start" in sec
+    assert "(dense)" in sec and "(energetic)" in sec and "[NOT STEADY: stopping]" in sec
+    assert "log y axis" in sec                                     # 5 against 62: more than 10x
+    assert "Not both runs are steady" in sec
+    assert "dense.h5" in sections(html)["steadiness"] and "hot.h5" in sections(html)["steadiness"]
+    # a basins file that is also a report input has one row in the steadiness table
+    build_report([str(hot)], str(tmp_path / "rep3"), (0.2, 1.0), basins=[str(hot), str(dense)])
+    steady_sec = sections((tmp_path / "rep3" / "index.html").read_text(encoding="utf-8"))["steadiness"]
+    assert steady_sec.count("<td>hot.h5</td>") == 1 and "Fig. 4 only (no /profiles), two basins" in steady_sec
+    other = series_file(tmp_path / "other.h5", flat(5.0), theta_deg=15.0)
+    with pytest.raises(AnalysisError, match="same θ"):
+        build_report([str(fixtures[0])], str(tmp_path / "rep2"), (0.2, 1.0), basins=[str(dense), str(other)])

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from analysis.errors import AnalysisError
+from contract.profile_file import SCHEMA_VERSION
 from analysis.profiles import profiles_from_run
 from analysis.schema import read_profile, read_run, write_profile
 from analysis.synthetic_run import synthetic_chute_run
@@ -24,7 +25,7 @@ def test_round_trip(run_file, tmp_path):
     out = tmp_path / "p.h5"
     write_profile(out, prof)
     back = read_profile(out)
-    assert back.model == "soft" and back.attrs["schema_version"] == 1
+    assert back.model == "soft" and back.attrs["schema_version"] == SCHEMA_VERSION
     for g in ("fine", "coarse"):
         for k, v in prof.groups[g].data.items():
             np.testing.assert_array_equal(back.groups[g].data[k], v)
@@ -37,11 +38,11 @@ def test_round_trip(run_file, tmp_path):
 def test_wrong_schema_version_and_model(run_file, tmp_path):
     bad = tmp_path / "bad.h5"
     with h5py.File(bad, "w") as f:
-        f.attrs["schema_version"] = 2
+        f.attrs["schema_version"] = SCHEMA_VERSION + 1
         f.attrs["model"] = "soft"
-    with pytest.raises(AnalysisError, match="schema_version 2"):
+    with pytest.raises(AnalysisError, match=f"schema_version {SCHEMA_VERSION + 1}"):
         read_profile(bad)
-    with pytest.raises(AnalysisError, match="schema_version 2"):
+    with pytest.raises(AnalysisError, match=f"schema_version {SCHEMA_VERSION + 1}"):
         read_run(bad)
     with pytest.raises(AnalysisError, match="not a profile file"):
         read_profile(run_file)

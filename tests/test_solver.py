@@ -15,6 +15,7 @@ from continuum.closures import get_closure
 from continuum.eos import density_from_pressure
 from continuum.solver import ChuteDiscretisation, ChuteProblem, NoSteadySolution, solve_chute
 from continuum.wall_bc import JohnsonJackson1987, MeasuredBase
+from contract.profile_file import SCHEMA_VERSION
 
 THETA, E, HOLDUP = 14.5, 0.9, 9.72
 
@@ -186,7 +187,7 @@ def test_cli_writes_the_profile_schema(tmp_path):
                "-o", str(out)])
     assert rc == 0
     with h5py.File(out) as f:
-        assert f.attrs["model"] == "continuum" and f.attrs["schema_version"] == 1
+        assert f.attrs["model"] == "continuum" and f.attrs["schema_version"] == SCHEMA_VERSION
         assert f.attrs["converged"] == 1 and f.attrs["complete"] == 1
         g = f["profiles/fine"]
         assert g.attrs["kind"] == "pointwise"
@@ -202,7 +203,7 @@ def test_cli_from_profile_takes_the_first_coarse_strip(tmp_path):
     prof = tmp_path / "hard.h5"
     y = np.arange(0.5, 30.0, 1.0)
     with h5py.File(prof, "w") as f:
-        f.attrs.update({"schema_version": 1, "model": "hard", "theta_deg": 14.5, "e": 0.9,
+        f.attrs.update({"schema_version": SCHEMA_VERSION, "model": "hard", "theta_deg": 14.5, "e": 0.9,
                         "holdup": 9.72})
         # a contract-complete profile file (§3): both groups with every required dataset
         for name, dy in (("coarse", 1.0), ("fine", 0.1)):

@@ -65,3 +65,7 @@ def test_excessive_overlap_stops_the_run_readably(tmp_path):
         assert not f.attrs["complete"]
         assert f.attrs["stop_reason"] in line
         assert f["timeseries/t"].shape[0] >= 1
+        # the state where it stopped, for a look (docs/data-format.md section 4.2)
+        n = f.attrs["n_flow"]
+        assert f["final_state/pos"].shape == (n, 3) and 0 < f["final_state"].attrs["t"] < 3
+        assert f["initial_state"].attrs["t"] == 0

@@ -66,3 +66,77 @@ def test_resume_after_kill_gives_the_same_frames(tmp_path):
     r = run_yade(CHUTE, ["--out", str(cut_path), "--resume"], timeout=60)
     assert r.returncode == 0 and "already complete" in " ".join(script_stderr_lines(r.stderr))
     assert np.array_equal(read(cut_path)["t"], ref["t"])
+
+
+# --until-steady: the spin-up switch, the criterion's rows and the window it opens must survive
+# a kill; one kill before the window opens (t ~ 3.5, the first checks are at t = 2.5, the window
+# opens at t ~ 5.6) and one after
+US_ARGS = ["--lx", "5", "--lz", "5", "--layers", "4", "--k", "2e5", "--spin-up-ke", "0",
+           "--t-start", "0.5", "--until-steady", "--dt-series", "0.1", "--steady-window", "2",
+           "--steady-tol", "0.1", "--steady-z", "1e3", "--block-length", "1", "--n-blocks", "2", "--t-max", "20",
+           "--checkpoint-every", "0.5"]
+SAME_ATTRS = ("t_switch", "ke_at_switch", "t_steady", "t_avg_start", "t_end", "steady_verdict",
+              "steady_t_check", "steady_ke_mean", "steady_ke_drift", "steady_ke_drift_err",
+              "steady_vx_mean", "steady_vx_drift", "steady_vx_drift_err", "protocol", "n_steps",
+              "complete", "stop_reason")
+
+
+def everything(path):
+    out = {}
+    with h5py.File(path, "r") as f:
+        f.visititems(lambda name, o: out.__setitem__(name, o[()]) if isinstance(o, h5py.Dataset) else None)
+        return out, dict(f.attrs)
+
+
+def n_rows(path, name):
+    try:
+        with h5py.File(path, "r", locking=False) as f:
+            return f[name].shape[0]
+    except (OSError, KeyError):
+        return 0
+
+
+def kill_when(cmd, path, name, rows):
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while n_rows(path, name) < rows and time.time() < deadline and p.poll() is None:
+        time.sleep(0.02)
+    assert p.poll() is None, "the run finished before it could be killed"
+    os.kill(p.pid, signal.SIGKILL)
+    p.wait()
+
+
+def test_until_steady_resume_after_kills_gives_the_same_file(tmp_path):
+    ref_path, cut_path = tmp_path / "ref.h5", tmp_path / "cut.h5"
+    r = run_yade(CHUTE, [*US_ARGS, "--out", str(ref_path)], timeout=180)
+    assert r.returncode == 0, r.stderr
+    ref, ref_a = everything(ref_path)
+    assert ref_a["t_avg_start"] > 4.0, "the reference should open its window late enough to kill before"
+
+    yade = ["yade", "-j1", "-n", "-x", str(CHUTE)]
+    kill_when([*yade, *US_ARGS, "--out", str(cut_path)], cut_path, "timeseries/t", 35)
+    _, a = everything(cut_path)
+    assert not a["complete"] and np.isnan(a["t_avg_start"])   # killed before the window opened
+    kill_when([*yade, "--out", str(cut_path), "--resume"], cut_path, "snapshots/t", 8)
+    _, a = everything(cut_path)
+    assert not a["complete"] and a["t_avg_start"] == ref_a["t_avg_start"]  # ... and after
+    r = run_yade(CHUTE, ["--out", str(cut_path), "--resume"], timeout=180)
+    assert r.returncode == 0, r.stderr
+
+    res, res_a = everything(cut_path)
+    assert res_a["n_resumes"] == 2
+    for k in SAME_ATTRS:
+        assert res_a[k] == ref_a[k] or (k in ("t_steady",) and np.isnan(ref_a[k])), k
+    assert sorted(res) == sorted(ref)
+    for name in ref:  # single-threaded YADE is deterministic and the checkpoint exact ...
+        if name.startswith("contacts/") and name != "contacts/frame_offset":
+            continue  # ... but a loaded collider lists a frame's contacts in another order
+        assert np.array_equal(res[name], ref[name]), name
+    off = ref["contacts/frame_offset"]
+    for f in range(len(off) - 1):  # the same contacts in each frame
+        s = slice(off[f], off[f + 1])
+        ordered = [np.lexsort((d["contacts/base"][s], d["contacts/j"][s], d["contacts/i"][s]))
+                   for d in (res, ref)]
+        for name in ("i", "j", "base", "branch", "force", "overlap", "vn", "meff"):
+            a_, b_ = (d["contacts/" + name][s][o] for d, o in zip((res, ref), ordered))
+            assert np.array_equal(a_, b_), (f, name)

@@ -1,4 +1,6 @@
 """yade_scripts/progress.py: the progress line."""
+import math
+
 import progress
 
 
@@ -10,3 +12,17 @@ def test_eta_from_rate():
 def test_eta_unknown_and_hours():
     assert "ETA ?" in progress.progress_line(0.0, 1.0, 0.1, 0.0, 1.0)
     assert progress.format_seconds(3723) == "1h02m03s"
+
+
+def test_steady_status():
+    import sys
+    from conftest import REPO
+    sys.path.insert(0, str(REPO))
+    from contract import steady
+    import run_protocol
+    c = steady.Check("not_steady", 50.0, steady.Drift(2.0, -0.082, 0.024), steady.Drift(1.0, 0.0, 0.1))
+    text = run_protocol.status_text(True, c, 40.0)
+    assert text == "steady? not_steady (KE drift -4.1 % ± 1.2 %)"
+    assert "steady? not_steady" in progress.progress_line(50.0, 100.0, 0.01, 1e3, 2.0, text)
+    assert run_protocol.status_text(False, None, math.nan) == "spin-up"
+    assert "t = 40" in run_protocol.status_text(True, None, 40.0)

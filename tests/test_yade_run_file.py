@@ -27,7 +27,7 @@ def test_root_attributes(run):
     a = run["attrs"]
     for name in ROOT_ATTRS:
         assert name in a, name
-    assert a["schema_version"] == 1 and a["model"] == "soft" and bool(a["complete"])
+    assert a["schema_version"] == 2 and a["model"] == "soft" and bool(a["complete"])
     assert a["engine"].startswith("YADE 20")
     assert a["git_commit"] == "unknown" or re.fullmatch(r"[0-9a-f]{40}", a["git_commit"])
     assert a["gamma"] == pytest.approx(contact_law.gamma_from_e(a["k"], a["e"]), rel=1e-12)
@@ -46,6 +46,9 @@ def test_dataset_shapes(run):
         assert run["snapshots/" + name].shape == (F, n, 3)
     assert run["base/pos"].shape == (nb, 3)
     assert run["timeseries/ke_per_particle"].shape == run["timeseries/n_contacts"].shape == (S,)
+    assert run["timeseries/vx_mean"].shape == (S,)
+    for g in ("initial_state", "final_state"):
+        assert run[g + "/pos"].shape == run[g + "/vel"].shape == (n, 3)
     off = run["contacts/frame_offset"]
     assert off.dtype == np.int64 and off.shape == (F + 1,)
     assert off[0] == 0 and off[-1] == C and np.all(np.diff(off) >= 0)
@@ -133,6 +136,33 @@ def test_contacts_agree_with_the_frames(run):
         assert np.allclose(run["contacts/vn"][s], np.einsum("ij,ij->i", vel[i] - vj, n), atol=1e-12)
 
 
+def test_series_rows_at_frame_times_match_the_frames(run):
+    """vx_mean and KE/N of a series row are those of the frame taken at the same step."""
+    ts, st = run["timeseries/t"], run["snapshots/t"]
+    common = [(k, int(np.flatnonzero(st == t)[0])) for k, t in enumerate(ts) if np.any(st == t)]
+    assert len(common) >= 3
+    for k, f in common:
+        vel = run["snapshots/vel"][f]
+        assert run["timeseries/vx_mean"][k] == pytest.approx(vel[:, 0].mean(), rel=1e-12, abs=1e-14)
+        assert run["timeseries/ke_per_particle"][k] == pytest.approx(0.5 * np.sum(vel ** 2) / len(vel),
+                                                                     rel=1e-12)
+
+
+def test_state_groups(run):
+    a = run["attrs"]
+    import scene
+    assert np.array_equal(run["initial_state/pos"], scene.flow_positions(a["lx"], a["lz"], a["layers"]))
+    assert np.array_equal(run["initial_state/vel"], scene.initial_velocities(a["n_flow"], a["seed"]))
+    p = run["final_state/pos"]
+    assert np.all((p[:, 0] >= 0) & (p[:, 0] < a["lx"]) & (p[:, 2] >= 0) & (p[:, 2] < a["lz"]))
+    # the end state is one step after the last frame
+    assert np.allclose(p[:, 1], run["snapshots/pos"][-1][:, 1], atol=0.01)
+    for name in ("spin_up_ke", "t_switch", "ke_at_switch", "protocol", "init_file", "t_steady",
+                 "steady_verdict", "steady_window", "until_steady", "t_max", "block_length"):
+        assert name in a, name
+    assert abs(a["t_switch"] - a["t_start"]) <= a["dt"] / 2 + 1e-12  # KE/N never reached 50
+
+
 def test_contact_counts_in_timeseries_are_plausible(run):
     nc = run["timeseries/n_contacts"]
     assert nc.dtype.kind == "i" and np.all(nc >= 0)
@@ -152,11 +182,13 @@ def test_append_and_truncate_roundtrip(tmp_path):
     p = str(tmp_path / "r.h5")
     run_file.create(p, {"k": 1.0}, np.zeros((4, 3)), n_flow=3)
     for f, nc in enumerate([2, 0, 5]):
-        run_file.append_series(p, 0.5 * f, 1.0, nc)
+        run_file.append_series(p, 0.5 * f, 1.0, nc, 0.25)
         run_file.append_frame(p, 0.1 * f, np.zeros((3, 3)), np.zeros((3, 3)), np.zeros((3, 3)),
                               _contacts(nc))
     assert run_file.counts(p) == {"n_series": 3, "n_frames": 3, "n_contacts": 7}
     run_file.truncate(p, n_series=2, n_frames=2, n_contacts=2)
+    assert {k: len(v) for k, v in run_file.read_series(p).items()} == {
+        "t": 2, "ke_per_particle": 2, "n_contacts": 2, "vx_mean": 2}
     with h5py.File(p, "r") as f:
         assert list(f["contacts/frame_offset"][()]) == [0, 2, 2]
         assert f["snapshots/pos"].shape == (2, 3, 3) and f["contacts/force"].shape == (2, 3)
@@ -187,7 +219,7 @@ def test_appends_do_not_leak_file_space(tmp_path):
     rng = np.random.default_rng(3)
     run_file.create(p, {"k": 1.0}, np.zeros((4, 3)), n_flow=n_flow)
     for f in range(60):
-        run_file.append_series(p, 0.5 * f, 1.0, 150)
+        run_file.append_series(p, 0.5 * f, 1.0, 150, 0.25)
         nc = 150
         contacts = {"i": rng.integers(0, n_flow, nc), "j": rng.integers(0, n_flow, nc),
                     "base": rng.random(nc) < 0.1, "branch": rng.random((nc, 3)),
@@ -208,7 +240,7 @@ def test_checkpoint_copy_restores_a_damaged_file(tmp_path):
     run_file.create(p, {"k": 1.0}, np.zeros((4, 3)), n_flow=3)
 
     def frame(f, nc):
-        run_file.append_series(p, 0.5 * f, 1.0 + f, nc)
+        run_file.append_series(p, 0.5 * f, 1.0 + f, nc, 0.1 * f)
         run_file.append_frame(p, 0.1 * f, np.full((3, 3), f), np.zeros((3, 3)), np.zeros((3, 3)),
                               _contacts(nc))
     frame(0, 2)

@@ -1,47 +1,56 @@
 #!/usr/bin/env bash
-# The main job (`make demo`): a small but real study on the paper's scene at theta = 14.5 deg,
-# e = 0.9 — a hard-sphere ED run, a soft YADE run, their profiles, a continuum solution with the
-# hard run's measured base conditions, and the validation report.
+# The main job (`make demo`): a small but real study on the paper's scene (e = 0.9) at the centre
+# of the hard spheres' measured steady window, every run to its own steady state
+# (docs/data-format.md section 4):
+#  1. hard spheres (ed_c/edchute) from the energetic start (30 deg until KE/N >= 50) until steady,
+#     then the paper's 5 x 100 averaging; and, for the "two basins" figure, the dense start
+#     (--spin-up-ke 0 --t-start 10) at the same angle;
+#  2. soft spheres (YADE, k = 2e5) warm-started from the hard steady state (--init), until their
+#     own steady state, with shorter blocks (5 x 10, criterion window 40) to keep the demo short;
+#  3. the JR85 continuum with the hard run's measured base slip and temperature;
+#  4. the validation report, which states every input's steadiness verdict.
 # Durations are in the paper's time units sqrt(d/g); override with DEMO_* environment variables.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=.venv/bin/python
 OUT=${DEMO_OUT:-out/demo}
-THETA=${DEMO_THETA:-14.5}
-# Hard spheres at 14.5 deg flow steadily (KE ~ 6.6, 0.2-0.3 % forced-elastic) until the bottom
-# layer crystallises into the base pockets and the TC model stalls (ed_c/README.md): with seed 2
-# that happens after t ~ 100, with seed 1 already at t ~ 40; the demo averages seed 2 over [40, 100].
-HARD_SEED=${DEMO_HARD_SEED:-2}
-HARD_T_AVG=${DEMO_HARD_T_AVG:-40}; HARD_T_END=${DEMO_HARD_T_END:-100}
+THETA=${DEMO_THETA:-13.4}           # centre of the hard window [12.4-12.75, 14.125-14.25] measured by `make study` (README)
+HARD_SEED=${DEMO_HARD_SEED:-1}
+HARD_T_MAX=${DEMO_HARD_T_MAX:-3000}
 SOFT_K=${DEMO_SOFT_K:-2e5}
-SOFT_T_AVG=${DEMO_SOFT_T_AVG:-40};  SOFT_T_END=${DEMO_SOFT_T_END:-70}
+SOFT_WINDOW=${DEMO_SOFT_WINDOW:-40}; SOFT_BLOCK=${DEMO_SOFT_BLOCK:-10}; SOFT_T_MAX=${DEMO_SOFT_T_MAX:-150}
 mkdir -p "$OUT"
 t0=$(date +%s)
 step() { printf '\n== [%4ds] %s\n' $(( $(date +%s) - t0 )) "$*" >&2; }
+# exit 3 (a run stopped with a verdict: collapse or runaway) leaves a valid file that the report shows
+run_ok() { local rc=0; "$@" || rc=$?; [ "$rc" = 0 ] || [ "$rc" = 3 ] || exit "$rc"; }
 
-step "hard spheres (ed_c/edchute): theta=$THETA, seed $HARD_SEED, averaging [$HARD_T_AVG, $HARD_T_END]"
-rc=0
-ed_c/edchute --theta "$THETA" --seed "$HARD_SEED" --t-avg-start "$HARD_T_AVG" \
-  --t-end "$HARD_T_END" --out "$OUT/hard.h5" --overwrite || rc=$?
-if [ "$rc" = 3 ]; then
-  echo "demo: the hard run stopped at inelastic collapse; its file is valid (complete = 0) and is used as is" >&2
-elif [ "$rc" != 0 ]; then
-  exit "$rc"
-fi
+step "hard spheres, energetic start, until steady: theta=$THETA, seed $HARD_SEED"
+run_ok ed_c/edchute --theta "$THETA" --seed "$HARD_SEED" --until-steady --t-max "$HARD_T_MAX" \
+  --out "$OUT/hard.h5" --overwrite
+step "hard spheres, dense start (the other basin): theta=$THETA"
+run_ok ed_c/edchute --theta "$THETA" --seed "$HARD_SEED" --spin-up-ke 0 --t-start 10 --until-steady \
+  --t-max 1000 --out "$OUT/hard_dense.h5" --overwrite --quiet
 
-step "soft spheres (YADE): k=$SOFT_K, theta=$THETA, averaging [$SOFT_T_AVG, $SOFT_T_END]"
-yade -n -x yade_scripts/chute.py --theta "$THETA" --k "$SOFT_K" \
-  --t-avg-start "$SOFT_T_AVG" --t-end "$SOFT_T_END" --out "$OUT/soft_run.h5" --overwrite
+step "soft spheres (YADE) k=$SOFT_K, warm-started from the hard state, until steady (blocks 5 x $SOFT_BLOCK)"
+run_ok yade -n -x yade_scripts/chute.py --theta "$THETA" --k "$SOFT_K" --init "$OUT/hard.h5" \
+  --until-steady --steady-window "$SOFT_WINDOW" --block-length "$SOFT_BLOCK" --t-max "$SOFT_T_MAX" \
+  --out "$OUT/soft_run.h5" --overwrite
 
 step "soft profiles (analysis)"
-$PY -m analysis profiles "$OUT/soft_run.h5" -o "$OUT/soft.h5"
+$PY -m analysis profiles "$OUT/soft_run.h5" -o "$OUT/soft.h5" \
+  || echo "demo: the soft run has no averaging window (never steady): shown as a time series only" >&2
+soft_prof="$OUT/soft.h5"; [ -f "$soft_prof" ] || soft_prof="$OUT/soft_run.h5"
 
 step "continuum (JR85) with the hard run's measured base slip and temperature"
-$PY -m continuum solve --from-profile "$OUT/hard.h5" --closure jr85 --base-bc measured \
-  -o "$OUT/continuum.h5" --plot "$OUT/continuum.png"
+cont=()
+if $PY -m continuum solve --from-profile "$OUT/hard.h5" --closure jr85 --base-bc measured \
+     -o "$OUT/continuum.h5" --plot "$OUT/continuum.png"; then cont=("$OUT/continuum.h5"); fi
 
 step "validation report"
-$PY -m analysis report "$OUT/hard.h5" "$OUT/soft.h5" "$OUT/continuum.h5" -o "$OUT/report"
+win=(); [ -f out/study/window/window_hard.json ] && win=(--window out/study/window/window_hard.json)
+$PY -m analysis report "$OUT/hard.h5" "$soft_prof" "${cont[@]}" --basins "$OUT/hard_dense.h5" "$OUT/hard.h5" \
+  "${win[@]}" -o "$OUT/report"
 
 step "done"
 echo "report: $(realpath "$OUT/report/index.html")"

@@ -1,56 +1,64 @@
 #!/usr/bin/env bash
-# `make study`: the paper's study at a reduced length (Secs. V.A-D).
-#  1. hard spheres: theta sweep 12 ... 15 deg (steady window of Fig. 4), one ED run each;
-#  2. soft spheres at theta = 14.5: k = 2e4, 2e5, 2e6 under yade-batch (Figs. 5-11);
-#  3. continuum solutions (jr85, jenkins2007, gd99) with the hard run's measured base;
-#  4. two reports: the theta sweep (KE and classification), and hard vs soft vs continuum at 14.5.
-# Hours, not minutes, on 2 cores: the k = 2e6 soft run dominates. Override lengths with STUDY_*.
+# `make study`: the paper's study, each run to its own steady state (docs/data-format.md §4).
+#  1. the hard steady window: scan + bisection of both edges from the energetic start, over seeds
+#     (python -m analysis window --model hard);
+#  2. the continuum's predictive-wall (Johnson-Jackson) existence range on the same theta axis;
+#  3. soft spheres warm-started (--init) from the hard steady states at the hard window's lower
+#     edge, centre and upper edge, for each k (python -m analysis window --model soft);
+#  4. the continuum closures with the measured base of the hard run at the window centre;
+#  5. the report: the window figure, the two basins, hard vs soft vs continuum at the centre.
+# Hours on 2 cores: the soft runs dominate. Shorten with STUDY_* (e.g. STUDY_KS="2e5").
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=.venv/bin/python
 OUT=${STUDY_OUT:-out/study}
-# hard runs average over [40, 100] (the demo's window): below 15 deg most realisations freeze
-# their bottom layer and are stopped by inelastic collapse between t = 30 and 140 (README
-# findings), so the paper's [100, ...] window would leave most of the sweep without profiles
-T_AVG=${STUDY_T_AVG:-40}; T_END=${STUDY_T_END:-100}
-SOFT_T_AVG=${STUDY_SOFT_T_AVG:-100}; SOFT_T_END=${STUDY_SOFT_T_END:-200}
-THETAS=${STUDY_THETAS:-"12 12.5 13 13.5 14 14.5 15"}
-KS=${STUDY_KS:-"2e4 2e5 2e6"}
+RANGE=${STUDY_THETA_RANGE:-"12 15"}
+SEEDS=${STUDY_SEEDS:-2}
+KS=${STUDY_KS:-"2e5 2e6"}
+SOFT_ARGS=${STUDY_SOFT_ARGS:-"--steady-window 100 --block-length 20"}
 JOBS=${STUDY_JOBS:-2}
-mkdir -p "$OUT/hard" "$OUT/soft" "$OUT/continuum"
+mkdir -p "$OUT"
 t0=$(date +%s)
 step() { printf '\n== [%5ds] %s\n' $(( $(date +%s) - t0 )) "$*" >&2; }
 
-step "hard theta sweep: $THETAS (averaging [$T_AVG, $T_END])"
-for th in $THETAS; do
-  ed_c/edchute --theta "$th" --t-avg-start "$T_AVG" --t-end "$T_END" \
-    --out "$OUT/hard/hard_theta$th.h5" --overwrite &
-  while [ "$(jobs -rp | wc -l)" -ge "$JOBS" ]; do sleep 1; done
-done
-wait
+step "hard steady window: theta in [$RANGE], $SEEDS seeds, edges to +-0.1 deg"
+# shellcheck disable=SC2086
+$PY -m analysis window --model hard --theta-range $RANGE --seeds "$SEEDS" --jobs "$JOBS" -o "$OUT/window"
 
-step "soft k sweep at theta = 14.5: $KS (averaging [$SOFT_T_AVG, $SOFT_T_END]) under yade-batch"
-table="$OUT/soft/study.table"
-{ echo "description theta k t_avg_start t_end out"
-  for k in $KS; do
-    echo "k$k 14.5 $k $SOFT_T_AVG $SOFT_T_END '$OUT/soft/soft_k$k.h5'"
-  done; } > "$table"
-yade-batch -j "$JOBS" --job-threads 1 --log "$OUT/soft/@.log" "$table" yade_scripts/chute.py
+step "continuum: where the predictive-wall solution exists (theta 10-25)"
+$PY -m analysis window --model continuum --theta-range 10 25 --step 1 -o "$OUT/window"
+
 for k in $KS; do
-  $PY -m analysis profiles "$OUT/soft/soft_k$k.h5" -o "$OUT/soft/prof_k$k.h5"
+  step "soft k=$k, warm-started at the hard window's edges and centre ($SOFT_ARGS)"
+  $PY -m analysis window --model soft --k "$k" --hard "$OUT/window/window_hard.json" --jobs "$JOBS" \
+    --run-args "$SOFT_ARGS" -o "$OUT/window"
 done
 
-step "continuum closures with the hard run's measured base (theta = 14.5)"
+step "profiles and continuum at the hard window's centre"
+centre=$($PY - "$OUT/window/window_hard.json" <<'PYEOF'
+import json, sys
+r = json.load(open(sys.argv[1]))
+lo, hi = r["lower"][1], r["upper"][0]
+st = [p for p in r["points"] if p["cls"] == "steady" and p["seed"] == 1]
+c = 0.5 * (lo + hi)
+print(min(st, key=lambda p: abs(p["theta"] - c))["path"])
+PYEOF
+)
+profs=("$centre")
+for f in "$OUT"/window/runs/soft_k*.h5; do
+  [ -f "$f" ] || continue
+  $PY -m analysis profiles "$f" -o "${f%.h5}_prof.h5" && profs+=("${f%.h5}_prof.h5") || true
+done
 for c in jr85 jenkins2007 gd99; do
-  $PY -m continuum solve --from-profile "$OUT/hard/hard_theta14.5.h5" --closure "$c" \
-    --base-bc measured -o "$OUT/continuum/$c.h5" \
-    || echo "study: continuum $c found no steady solution (see message above)" >&2
+  $PY -m continuum solve --from-profile "$centre" --closure "$c" --base-bc measured -o "$OUT/continuum_$c.h5" \
+    && profs+=("$OUT/continuum_$c.h5") || echo "study: continuum $c found no steady solution (see above)" >&2
 done
+theta=$($PY -c "import h5py,sys; print(h5py.File(sys.argv[1],'r').attrs['theta_deg'])" "$centre")
+ed_c/edchute --theta "$theta" --spin-up-ke 0 --t-start 10 --until-steady --t-max 1000 --quiet \
+  --out "$OUT/hard_dense.h5" --overwrite || true
 
-step "reports"
-# shellcheck disable=SC2046
-$PY -m analysis report $(printf '%s\n' "$OUT"/hard/hard_theta*.h5 | sort -V) -o "$OUT/report_theta_sweep"
-$PY -m analysis report "$OUT/hard/hard_theta14.5.h5" "$OUT"/soft/prof_k*.h5 \
-  "$OUT"/continuum/*.h5 -o "$OUT/report"
+step "report"
+$PY -m analysis report "${profs[@]}" --window "$OUT"/window/window_*.json \
+  --basins "$OUT/hard_dense.h5" "$centre" -o "$OUT/report"
 step "done"
-echo "reports: $(realpath "$OUT/report/index.html") and $(realpath "$OUT/report_theta_sweep/index.html")"
+echo "report: $(realpath "$OUT/report/index.html")"

@@ -28,8 +28,8 @@ sys.path.insert(0, str(HERE))
 
 import run_options  # noqa: E402
 
-SPINUP = ["--k", "2e6", "--theta", "14.5", "--theta-start", "30", "--t-start", "10",
-          "--t-avg-start", "14.9", "--t-end", "15", "--dt-divisor", "20"]
+SPINUP = ["--k", "2e6", "--theta", "14.5", "--theta-start", "30", "--spin-up-ke", "0",
+          "--t-start", "10", "--t-avg-start", "14.9", "--t-end", "15", "--dt-divisor", "20"]
 SNAPSHOT_EVERY, HEALTH_EVERY = 0.1, 0.05  # defaults of chute.py (dt_snapshot, HEALTH_PERIOD)
 
 

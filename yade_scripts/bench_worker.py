@@ -63,7 +63,7 @@ def measure(O, state: str, divisor: float, steps: int, verlet: float, samples: i
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "bench.h5")
         ns = run_options.parse(["--dt-divisor", str(divisor), "--verlet-dist", str(verlet),
-                                "--t-start", "0", "--t-avg-start", "0", "--out", out])
+                                "--spin-up-ke", "0", "--t-start", "0", "--t-avg-start", "0", "--out", out])
         ch = chute.Chute(O, ns, out)  # only for its sampling code path and constants
         O.dt = ch.dt
         eng, sched, _ = yade_scene.engines(verlet, scene.gravity(ns.theta), "pass", "pass", 1e9)

@@ -7,6 +7,10 @@ YADE hands the words after the script name to it as sys.argv; under yade-batch t
 is read with utils.readParamsFromTable and its columns override the command line.
 Physics: Eq. 5 with constant k and gamma (Eq. 10), m_eff = 1/2 (pairs) and 1 (base), tensile
 force clipped at 0 by YADE; dt = t_col/divisor (Eq. 8); gravity (sin t, -cos t, 0).
+Protocol (docs/data-format.md section 4, shared with ed_c/edchute): spin-up at --theta-start
+until KE/N >= --spin-up-ke or --t-start; /initial_state, /final_state and --init warm starts
+(contract.state); the steady criterion at every series row (contract.steady) and
+--until-steady, which opens the averaging window when it holds.
 """
 import os
 import subprocess
@@ -14,16 +18,23 @@ import sys
 import time
 
 HERE = os.path.dirname(os.path.abspath(sys.argv[0] if sys.argv and sys.argv[0] else __file__))
-if HERE not in sys.path:
-    sys.path.insert(0, HERE)
+REPO = os.path.dirname(HERE)
+for _p in (REPO, HERE):  # the shared contract/ package, then this directory first
+    if _p not in sys.path:
+        sys.path.insert(0, _p)
+
+import math  # noqa: E402
 
 import numpy as np  # noqa: E402
+from contract import state as cstate  # noqa: E402
+from contract import steady  # noqa: E402
 
 import contact_law  # noqa: E402
 import health  # noqa: E402
 import progress  # noqa: E402
 import run_file  # noqa: E402
 import run_options  # noqa: E402
+import run_protocol  # noqa: E402
 import sampling  # noqa: E402
 import scene  # noqa: E402
 import schedule  # noqa: E402
@@ -34,8 +45,14 @@ ATTR_OF_OPTION = {
     "k": "k", "dt_divisor": "dt_divisor", "layers": "layers", "lx": "lx", "lz": "lz",
     "seed": "seed", "t_avg_start": "t_avg_start", "t_end": "t_end", "dt_series": "dt_series",
     "dt_snapshot": "dt_snapshot", "checkpoint_every": "checkpoint_every",
-    "verlet_dist": "verlet_dist",
+    "verlet_dist": "verlet_dist", "spin_up_ke": "spin_up_ke", "steady_window": "steady_window",
+    "steady_tol": "steady_tol", "steady_z": "steady_z", "until_steady": "until_steady",
+    "t_max": "t_max", "block_length": "block_length", "n_blocks": "n_blocks", "init": "init_file",
 }
+# the run's evolving protocol state (section 4), kept in O.tags so a checkpoint carries it
+DYNAMIC = ("t_switch", "ke_at_switch", "t_steady", "t_avg_start", "t_end", "n_dropped", "t_dropped")
+TAG = "bumpychute_"
+NAN = math.nan
 HEALTH_PERIOD = 0.05  # sqrt(d/g) between overlap / finiteness / height checks
 EXIT_BAD_STATE = 3
 
@@ -54,10 +71,12 @@ def checkpoint_path(out: str) -> str:
 
 
 class Chute:
-    """Owns the run: the schedule, the sampling hooks called from the PyRunners, checkpoints."""
+    """Owns the run: the schedule, the sampling hooks called from the PyRunners, the spin-up
+    switch and the steady criterion (section 4), checkpoints."""
 
-    def __init__(self, O, ns, out: str):
+    def __init__(self, O, ns, out: str, init_state=None):
         self.O, self.ns, self.out = O, ns, out
+        self.init_state = init_state  # contract.state.State of --init (a new run only)
         self.gamma = contact_law.gamma_from_e(ns.k, ns.e)
         self.t_col = contact_law.t_col(ns.k, self.gamma)
         self.dt = self.t_col / ns.dt_divisor
@@ -67,19 +86,50 @@ class Chute:
         self.ly = scene.cell_height(ns.layers)
         self.cell = np.array([ns.lx, self.ly, ns.lz], dtype=float)
         self.y_max = scene.top_limit(self.ly)
-        self.tasks = {
-            "gravity": schedule.Task("gravity", ns.t_start, 0.0, ns.t_end),
-            "series": schedule.Task("series", 0.0, ns.dt_series, ns.t_end),
-            "snapshot": schedule.Task("snapshot", ns.t_avg_start, ns.dt_snapshot, ns.t_end),
-            "health": schedule.Task("health", 0.0, HEALTH_PERIOD, ns.t_end),
-        }
-        self.n_total = schedule.total_iterations(ns.t_end, self.dt)
+        # protocol state (persisted in O.tags): the switch, the first steady row, the window
+        self.t_switch = self.ke_at_switch = self.t_steady = NAN
+        self.switch_by = ""  # "ke", "clock" or "init"
+        self.t_avg_start, self.t_end = float(ns.t_avg_start), float(ns.t_end)
+        self.n_dropped, self.t_dropped = 0.0, NAN  # windows that failed their own check
+        self.source_protocol = ""
+        self.init_t = init_state.t if init_state is not None else NAN
+        self.steady_rows = ([], [], [])  # t, ke, vx of the series rows since t_switch
+        self.last_check = None
+        self.stop_verdict = ""
+        self.tasks, self.next = {}, {}
+        self.n_total = 0
         self.ckpt_period = max(1, int(round(ns.checkpoint_every / self.dt)))
-        self.next = {}
         self.failure = None
         self.export_seconds = 0.0
         self.scheduler = self.newton = None
         self._last_wall, self._last_iter = time.time(), 0
+
+    # ---- schedule ----
+    @property
+    def switched(self) -> bool:
+        return math.isfinite(self.t_switch)
+
+    @property
+    def t_stop(self) -> float:
+        """The planned end: t_end, or --t-max while --until-steady has not opened the window."""
+        return self.t_end if math.isfinite(self.t_end) else self.ns.t_max
+
+    def make_tasks(self) -> None:
+        """(Re)build the tasks from the protocol state; indices of tasks that already exist are
+        kept (their t0 and period never change), new ones start at the current iteration."""
+        ns, t_stop = self.ns, self.t_stop
+        tasks = {}
+        if not self.switched:
+            tasks["gravity"] = schedule.Task("gravity", ns.t_start, 0.0, t_stop)
+        tasks["series"] = schedule.Task("series", 0.0, ns.dt_series, t_stop)
+        if math.isfinite(self.t_avg_start):
+            tasks["snapshot"] = schedule.Task("snapshot", self.t_avg_start, ns.dt_snapshot, self.t_end)
+        tasks["health"] = schedule.Task("health", 0.0, HEALTH_PERIOD, t_stop)
+        it = self.O.iter
+        self.next = {name: self.next[name] if name in self.next and name in self.tasks
+                     else task.first_at_or_after(it, self.dt) for name, task in tasks.items()}
+        self.tasks = tasks
+        self.n_total = schedule.total_iterations(t_stop, self.dt)
 
     # ---- construction ----
     def build(self) -> None:
@@ -89,24 +139,29 @@ class Chute:
         yade_scene.set_cell(O, ns.lx, self.ly, ns.lz)
         flow_mat, base_mat = yade_scene.materials(O, ns.k, self.gamma)
         yade_scene.add_spheres(O, self.base_pos, base_mat, fixed=True)
-        v0 = scene.initial_velocities(self.n_flow, ns.seed)
-        yade_scene.add_spheres(O, scene.flow_positions(ns.lx, ns.lz, ns.layers), flow_mat,
-                               fixed=False, velocities=v0)
+        if self.init_state is not None:
+            pos0, v0 = self.init_state.pos, self.init_state.vel
+        else:
+            pos0 = scene.flow_positions(ns.lx, ns.lz, ns.layers)
+            v0 = scene.initial_velocities(self.n_flow, ns.seed)
+        yade_scene.add_spheres(O, pos0, flow_mat, fixed=False, velocities=v0)
         O.dt = self.dt
+        if self.init_state is not None:  # a warm start has no spin-up
+            _, vel = sampling.flow_state(O, self.nb, self.n_flow)
+            self.t_switch, self.ke_at_switch, self.switch_by = 0.0, self.ke(vel), "init"
+            self.source_protocol = self.init_state.protocol
+        self.make_tasks()
         self.install_engines()
 
     def install_engines(self) -> None:
         import yade_scene
         import __main__
         __main__._bumpychute_chute = self  # PyRunner commands run in __main__
-        theta = self.ns.theta if self.O.iter > self.tasks["gravity"].iteration(0, self.dt) \
-            else self.ns.theta_start
+        theta = self.ns.theta if self.switched else self.ns.theta_start
         eng, self.scheduler, self.newton = yade_scene.engines(
             self.ns.verlet_dist, scene.gravity(theta), "_bumpychute_chute.scheduled()",
             "_bumpychute_chute.progress()", self.ns.progress_every)
         self.O.engines = eng
-        it = self.O.iter
-        self.next = {name: task.first_at_or_after(it, self.dt) for name, task in self.tasks.items()}
 
     def attrs(self) -> dict:
         import yade
@@ -114,6 +169,7 @@ class Chute:
         a = {ATTR_OF_OPTION[k]: getattr(ns, k) for k in ATTR_OF_OPTION}
         pair = contact_law.binary_collision(ns.k, self.gamma, contact_law.MEFF_PAIR)
         base = contact_law.binary_collision(ns.k, self.gamma, contact_law.MEFF_BASE)
+        s = self.init_state
         a.update({
             "engine": f"YADE {yade.config.version}", "gamma": self.gamma, "dt": self.dt,
             "t_col": self.t_col, "n_flow": self.n_flow, "n_base": self.nb, "ly": self.ly,
@@ -122,25 +178,125 @@ class Chute:
             "e_pair_clipped": pair.e, "e_base_clipped": base.e,
             "velocity_sampling": "leapfrog v(t - dt/2): the velocities the exported forces were computed from",
             "stop_reason": "", "wall_seconds": 0.0, "export_seconds": 0.0, "n_resumes": 0,
+            "init_model": s.model if s else "", "init_t": self.init_t,
+            "init_protocol": s.protocol if s else "", "init_max_shift": 0.0,
         })
+        a.update(self.dynamic_attrs())
         return a
+
+    # ---- protocol state ----
+    @staticmethod
+    def ke(vel: np.ndarray) -> float:
+        return 0.5 * float(np.sum(vel * vel)) / vel.shape[0]
+
+    def check_now(self):
+        """The last check, or what contract.steady.scan reports before the first one."""
+        if self.last_check is not None:
+            return self.last_check
+        tt = self.steady_rows[0]
+        nan = steady.Drift(NAN, NAN, NAN)
+        return steady.Check("not_steady", tt[-1] if tt else NAN, nan, nan)
+
+    def protocol(self, t_now: float) -> str:
+        ns = self.ns
+        return run_protocol.protocol_text(
+            k=ns.k, seed=ns.seed, theta=ns.theta, theta_start=ns.theta_start,
+            spin_up_ke=ns.spin_up_ke, t_start=ns.t_start, warm=self.switch_by == "init",
+            init_file=ns.init, init_t=self.init_t,
+            t_switch=self.t_switch, switch_by=self.switch_by, t_now=t_now,
+            t_steady=self.t_steady, stopped=self.stop_verdict, source=self.source_protocol)
+
+    def dynamic_attrs(self) -> dict:
+        a = {"t_switch": self.t_switch, "ke_at_switch": self.ke_at_switch,
+             "steady_windows_dropped": int(self.n_dropped), "t_dropped_window": self.t_dropped,
+             "t_steady": self.t_steady, "t_avg_start": self.t_avg_start, "t_end": self.t_end,
+             "protocol": self.protocol(self.O.time)}
+        a.update(self.check_now().attrs())
+        return a
+
+    def state(self) -> cstate.State:
+        pos, vel = sampling.flow_state(self.O, self.nb, self.n_flow)
+        return cstate.State(pos=cstate.wrap_xz(pos, self.ns.lx, self.ns.lz), vel=vel,
+                            t=float(self.O.time), model="soft",  # the inclination now
+                            theta_deg=self.ns.theta if self.switched else self.ns.theta_start,
+                            lx=self.ns.lx, lz=self.ns.lz, protocol=self.protocol(self.O.time))
+
+    def flush(self, **extra) -> None:
+        """/final_state and the protocol attributes as of now (a checkpoint or the end)."""
+        run_file.write_state(self.out, "final_state", self.state())
+        run_file.set_attrs(self.out, **self.dynamic_attrs(), **extra)
+
+    def switch(self, t: float, ke: float, by: str) -> None:
+        """End of the spin-up: gravity to --theta from this step on."""
+        self.newton.gravity = tuple(float(g) for g in scene.gravity(self.ns.theta))
+        self.t_switch, self.ke_at_switch, self.switch_by = float(t), float(ke), by
+        self.make_tasks()  # drops the clock
+        run_file.set_attrs(self.out, t_switch=self.t_switch, ke_at_switch=self.ke_at_switch)
+
+    def open_window(self, t: float) -> None:
+        """--until-steady: the averaging window starts at this row."""
+        ns = self.ns
+        self.t_avg_start = float(t)
+        self.t_end = self.t_avg_start + ns.n_blocks * ns.block_length
+        self.make_tasks()
+        if self.O.stopAtIter > self.n_total:  # the current O.run must stop at the new end
+            self.O.stopAtIter = self.n_total
+        run_file.set_attrs(self.out, t_avg_start=self.t_avg_start, t_end=self.t_end)
+
+    def steady_row(self, t: float, ke: float, vx: float) -> None:
+        """One series row after t_switch: the criterion of section 4.3 (contract.steady) once
+        t - t_switch >= W, with the same row selection and tolerance as contract.steady.scan."""
+        ns = self.ns
+        tt, kk, vv = self.steady_rows
+        tt.append(float(t))
+        kk.append(float(ke))
+        vv.append(float(vx))
+        if tt[-1] - self.t_switch < ns.steady_window - 1e-9:
+            return
+        c = steady.check(tt, kk, vv, ns.dt_series, ns.steady_window, ns.steady_tol, ns.steady_z)
+        self.last_check = c
+        if c.verdict == "steady" and not math.isfinite(self.t_steady):
+            self.t_steady = c.t
+            run_file.set_attrs(self.out, t_steady=self.t_steady)
+            if ns.until_steady and not math.isfinite(self.t_avg_start):
+                self.open_window(c.t)
+        if not ns.until_steady or math.isfinite(self.t_avg_start) or self.failure is not None:
+            return  # early ends only while --until-steady is still looking (as ed_c/edchute)
+        if c.verdict == "collapsed":
+            self.stop("collapsed", f"steady criterion: the flow has come to rest (verdict collapsed, "
+                      f"KE/N {c.ke.mean + c.ke.drift / 2:.4g} < {steady.KE_FLOOR}) at t = {c.t:.6g}")
+        elif c.verdict == "accelerating" and c.ke.mean > self.ke_at_switch:
+            self.stop("accelerating", f"steady criterion: runaway (verdict accelerating, window KE/N "
+                      f"mean {c.ke.mean:.4g} > ke_at_switch {self.ke_at_switch:.4g}) at t = {c.t:.6g}")
+
+    def stop(self, verdict: str, message: str) -> None:
+        self.stop_verdict = verdict
+        self.failure = message
+        self.O.pause()
 
     # ---- hooks (called by PyRunners) ----
     def _next_iter(self, name: str) -> int:
         task, n = self.tasks[name], self.next[name]
         return task.iteration(n, self.dt) if n < task.count() else -1
 
+    def _take(self, name: str, it: int) -> bool:
+        if name in self.tasks and self._next_iter(name) == it:
+            self.next[name] += 1
+            return True
+        return False
+
     def scheduled(self) -> None:
         t0 = time.perf_counter()
         O, it = self.O, self.O.iter
-        due = [name for name in self.tasks if self._next_iter(name) == it]
-        for name in due:
-            self.next[name] += 1
-        if "gravity" in due:
-            self.newton.gravity = tuple(float(g) for g in scene.gravity(self.ns.theta))
-        if "series" in due or "snapshot" in due:
-            self.sample(O.time, "series" in due, "snapshot" in due)
-        elif "health" in due and not self.quick_health_ok():
+        if self._take("gravity", it):
+            _, vel = sampling.flow_state(O, self.nb, self.n_flow)
+            self.switch(O.time, self.ke(vel), "clock")
+        series = self._take("series", it)
+        health_due = self._take("health", it)
+        snapshot = self._take("snapshot", it)
+        if series or snapshot:
+            self.sample(O.time, series, snapshot)
+        elif health_due and not self.quick_health_ok():
             self.sample(O.time, False, False)  # the full check names the particle
         pending = [n for n in (self._next_iter(name) for name in self.tasks) if n >= 0]
         if pending:
@@ -154,8 +310,15 @@ class Chute:
         raw = sampling.raw_contacts(self.O)
         c = sampling.contacts(raw, pos, vel, self.base_pos, self.cell)
         if series:
-            ke = 0.5 * float(np.sum(vel * vel)) / self.n_flow
-            run_file.append_series(self.out, t, ke, len(c["i"]))
+            ke = self.ke(vel)
+            vx = float(np.sum(vel[:, 0])) / self.n_flow
+            run_file.append_series(self.out, t, ke, len(c["i"]), vx)
+            if not self.switched and self.ns.spin_up_ke > 0 and ke >= self.ns.spin_up_ke:
+                self.switch(t, ke, "ke")
+            if self.switched:
+                self.steady_row(t, ke, vx)
+                # the window may have opened at this very row: its first frame is now
+                snapshot = snapshot or self._take("snapshot", self.O.iter)
         if snapshot:
             run_file.append_frame(self.out, t, scene.wrap_xz(pos, self.ns.lx, self.ns.lz), pos,
                                   vel, c)
@@ -181,20 +344,27 @@ class Chute:
         rate = (it - self._last_iter) / max(now - self._last_wall, 1e-9)
         self._last_wall, self._last_iter = now, it
         _, vel = sampling.flow_state(self.O, self.nb, self.n_flow)
-        ke = 0.5 * float(np.sum(vel * vel)) / self.n_flow
-        sys.stderr.write(progress.progress_line(self.O.time, self.ns.t_end, self.dt, rate, ke) + "\n")
+        status = run_protocol.status_text(self.switched, self.last_check,
+                                          self.t_switch + self.ns.steady_window)
+        sys.stderr.write(progress.progress_line(self.O.time, self.t_stop, self.dt, rate,
+                                                self.ke(vel), status) + "\n")
         sys.stderr.flush()
 
     # ---- checkpoint / resume ----
     def checkpoint(self) -> None:
-        """O.save at the start of an iteration, with the run-file row counts it corresponds to;
-        written under a temporary name and renamed so a kill never leaves half a checkpoint.
-        The run file's copy is taken first: if the kill falls between the two, the copy has at
-        least the rows the previous checkpoint refers to."""
+        """O.save at the start of an iteration, with the run-file row counts and the protocol
+        state it corresponds to; written under a temporary name and renamed so a kill never
+        leaves half a checkpoint.  /final_state and the attributes are flushed and the run
+        file's copy is taken first: if the kill falls between the two, the copy has at least
+        the rows the previous checkpoint refers to."""
+        self.flush()
         run_file.save_copy(self.out)
         c = run_file.counts(self.out)
         for k, v in c.items():
-            self.O.tags["bumpychute_" + k] = str(v)
+            self.O.tags[TAG + k] = str(v)
+        for k in DYNAMIC:
+            self.O.tags[TAG + k] = repr(float(getattr(self, k)))
+        self.O.tags[TAG + "switch_by"] = self.switch_by
         tmp = self.out + ".ckpt-tmp.yade.gz"
         self.O.save(tmp)
         os.replace(tmp, checkpoint_path(self.out))
@@ -204,11 +374,55 @@ class Chute:
         if not os.path.isfile(ck):
             run_options.fail(f"--resume: no checkpoint {ck}")
         self.O.load(ck)
-        counts = {k: int(self.O.tags["bumpychute_" + k]) for k in ("n_series", "n_frames", "n_contacts")}
+        counts = {k: int(self.O.tags[TAG + k]) for k in ("n_series", "n_frames", "n_contacts")}
         run_file.truncate(self.out, **counts)
-        n = int(run_file.read_attrs(self.out).get("n_resumes", 0))
-        run_file.set_attrs(self.out, n_resumes=n + 1)
+        try:
+            for k in DYNAMIC:
+                setattr(self, k, float(self.O.tags[TAG + k]))
+            self.switch_by = self.O.tags[TAG + "switch_by"]
+        except KeyError:
+            run_options.fail(f"--resume: {ck} was written by an older chute.py (no protocol state)")
+        a = run_file.read_attrs(self.out)
+        self.source_protocol = str(a.get("init_protocol", ""))
+        self.init_t = float(a.get("init_t", NAN))
+        if self.switched:  # the criterion's rows since the switch, as they are in the file
+            ts = run_file.read_series(self.out)
+            keep = ts["t"] >= self.t_switch - 1e-9
+            self.steady_rows = tuple([float(x) for x in ts[name][keep]]
+                                     for name in ("t", "ke_per_particle", "vx_mean"))
+            tt = self.steady_rows[0]
+            if tt and tt[-1] - self.t_switch >= self.ns.steady_window - 1e-9:
+                ns = self.ns
+                self.last_check = steady.check(*self.steady_rows, ns.dt_series, ns.steady_window,
+                                               ns.steady_tol, ns.steady_z)
+        run_file.set_attrs(self.out, n_resumes=int(a.get("n_resumes", 0)) + 1,
+                           **self.dynamic_attrs())
+        self.make_tasks()
         self.install_engines()
+
+    def drop_failed_window(self) -> bool:
+        """--until-steady, at the end of the averaging window: if the window fails its own check
+        (section 4.3; e.g. a slow transient passed one check) and --t-max leaves time, drop its
+        frames and keep looking.  Returns True if it dropped the window."""
+        ns = self.ns
+        if not (ns.until_steady and math.isfinite(self.t_avg_start) and self.t_end < ns.t_max):
+            return False
+        wc = steady.window_check(*self.steady_rows, ns.dt_series, self.t_avg_start, self.t_end,
+                                 ns.steady_tol, ns.steady_z)
+        if wc.verdict == "steady":
+            return False
+        sys.stderr.write(f"{run_options.PROG}: the window [{self.t_avg_start:.6g}, {self.t_end:.6g}] failed "
+                         f"its check ({wc.verdict}, KE drift {100 * wc.ke.drift / wc.ke.mean:+.1f} %): "
+                         "dropped, still looking\n")
+        n_series = run_file.counts(self.out)["n_series"]
+        run_file.truncate(self.out, n_series=n_series, n_frames=0, n_contacts=0)
+        self.n_dropped += 1
+        self.t_dropped = self.t_avg_start
+        self.t_avg_start = self.t_end = NAN
+        self.make_tasks()
+        self.scheduler.dead, self.scheduler.iterPeriod = False, 1   # re-armed by its next call
+        run_file.set_attrs(self.out, **self.dynamic_attrs())
+        return True
 
     # ---- main loop ----
     def run(self) -> int:
@@ -217,25 +431,32 @@ class Chute:
         self._last_wall, self._last_iter = wall0, O.iter
         prev_wall = float(run_file.read_attrs(self.out).get("wall_seconds", 0.0))
         prev_export = float(run_file.read_attrs(self.out).get("export_seconds", 0.0))
-        while O.iter < self.n_total and self.failure is None:
-            stop = min(self.n_total, (O.iter // self.ckpt_period + 1) * self.ckpt_period)
-            O.run(stop - O.iter, True)
-            if self.failure is None and O.iter < self.n_total:
-                self.checkpoint()
+        while True:
+            while O.iter < self.n_total and self.failure is None:
+                stop = min(self.n_total, (O.iter // self.ckpt_period + 1) * self.ckpt_period)
+                O.run(stop - O.iter, True)
+                if self.failure is None and O.iter < self.n_total:
+                    self.checkpoint()
+            if self.failure is not None or not self.drop_failed_window():
+                break
         wall = prev_wall + time.time() - wall0
         exp = prev_export + self.export_seconds
         if self.failure is not None:
-            run_file.set_attrs(self.out, stop_reason=self.failure, wall_seconds=wall,
-                               export_seconds=exp, complete=False)
+            self.flush(stop_reason=self.failure, wall_seconds=wall, export_seconds=exp,
+                       complete=False)
             sys.stderr.write(f"{run_options.PROG}: error: {self.failure}\n")
             return EXIT_BAD_STATE
-        run_file.set_attrs(self.out, wall_seconds=wall, export_seconds=exp, n_steps=int(O.iter),
-                           complete=True)
+        if math.isfinite(self.t_avg_start) and math.isfinite(self.t_end) and self.switched:
+            ns = self.ns  # the final check (section 4.3): the averaging window itself
+            self.last_check = steady.window_check(*self.steady_rows, ns.dt_series, self.t_avg_start,
+                                                  self.t_end, ns.steady_tol, ns.steady_z)
+        self.flush(wall_seconds=wall, export_seconds=exp, n_steps=int(O.iter), complete=True)
         if os.path.exists(checkpoint_path(self.out)):
             os.remove(checkpoint_path(self.out))
         run_file.remove_copy(self.out)
         sys.stderr.write(f"{run_options.PROG}: done: {self.out} ({O.iter} steps, {wall:.1f} s wall, "
-                         f"{100 * exp / max(wall, 1e-9):.2f} % in sampling/export)\n")
+                         f"{100 * exp / max(wall, 1e-9):.2f} % in sampling/export; steady "
+                         f"verdict {self.check_now().verdict}, t_steady = {self.t_steady:.6g})\n")
         return 0
 
 
@@ -254,8 +475,22 @@ def options_from_file(ns):
         if attr not in attrs:
             run_options.fail(f"--resume: {ns.out} lacks attribute {attr}")
         setattr(ns, opt, type(getattr(ns, opt))(attrs[attr]))
+    if ns.until_steady:  # the window is protocol state (from the checkpoint), not an option
+        ns.t_avg_start = ns.t_end = NAN
     ns.complete_already = bool(attrs.get("complete", False))
     return ns
+
+
+def read_init(ns, n_flow: int, y_max: float):
+    """--init FILE: its /final_state, checked against this run's scene (exit 2 otherwise)."""
+    try:
+        s = cstate.read_state(ns.init, "final_state")
+        cstate.check_fits(s, ns.lx, ns.lz, n_flow, ns.init)
+    except cstate.StateError as ex:
+        run_options.fail(f"--init: {ex}")
+    if np.any(s.pos[:, 1] > y_max) or np.any(s.pos[:, 1] < 0.0):
+        run_options.fail(f"--init: {ns.init}: a sphere of its state lies outside 0 <= y <= {y_max:g}")
+    return s
 
 
 def argv_with_table(argv):
@@ -287,10 +522,15 @@ def main(argv) -> int:
         ch = Chute(O, ns, ns.out)
         ch.resume()
     else:
-        ch = Chute(O, ns, ns.out)
+        init_state = None
+        if ns.init:
+            n_flow = scene.flow_positions(ns.lx, ns.lz, ns.layers).shape[0]
+            init_state = read_init(ns, n_flow, scene.top_limit(scene.cell_height(ns.layers)))
+        ch = Chute(O, ns, ns.out, init_state)
         ch.build()
         try:
             run_file.create(ns.out, ch.attrs(), ch.base_pos, ch.n_flow)
+            run_file.write_state(ns.out, "initial_state", ch.state())
         except OSError as ex:
             if os.path.exists(ns.out):
                 os.remove(ns.out)

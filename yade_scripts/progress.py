@@ -14,9 +14,11 @@ def format_seconds(s: float) -> str:
 
 
 def progress_line(t: float, t_end: float, dt: float, steps_per_s: float,
-                  ke_per_particle: float) -> str:
-    """'t = .. / .., .. steps/s, ETA .., KE/N = ..'; ETA = remaining steps / current rate."""
+                  ke_per_particle: float, status: str = "") -> str:
+    """'t = .. / .., .. steps/s, ETA .., KE/N = ..[, status]'; ETA = remaining steps / current
+    rate (t_end: the planned end, or --t-max while --until-steady has not opened the window)."""
     remaining_steps = max(0.0, t_end - t) / dt
     eta = remaining_steps / steps_per_s if steps_per_s > 0 else math.inf
     return (f"t = {t:.5g} / {t_end:.5g}, {steps_per_s:.4g} steps/s, "
-            f"ETA {format_seconds(eta)}, KE/N = {ke_per_particle:.5g}")
+            f"ETA {format_seconds(eta)}, KE/N = {ke_per_particle:.5g}"
+            + (f", {status}" if status else ""))

@@ -10,13 +10,19 @@ from __future__ import annotations
 
 import os
 import shutil
+import sys
 from typing import Mapping
 
 import h5py
 import numpy as np
 
-SCHEMA_VERSION = 1
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+if REPO not in sys.path:
+    sys.path.insert(0, REPO)  # the shared contract/ package
+from contract.profile_file import SCHEMA_VERSION  # noqa: E402  (one definition, docs/data-format.md)
 _COMP = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
+SERIES_FIELDS = {"t": np.float64, "ke_per_particle": np.float64, "n_contacts": np.int64,
+                 "vx_mean": np.float64}
 CONTACT_FIELDS = {  # name: (trailing shape, dtype)
     "i": ((), np.int32), "j": ((), np.int32), "base": ((), np.bool_),
     "branch": ((3,), np.float64), "force": ((3,), np.float64),
@@ -50,7 +56,7 @@ def create(path: str, attrs: Mapping[str, object], base_pos: np.ndarray, n_flow:
         f.attrs["complete"] = np.bool_(False)
         f.create_dataset("base/pos", data=np.asarray(base_pos, dtype=np.float64))
         ts = f.create_group("timeseries")
-        for name, dt in (("t", np.float64), ("ke_per_particle", np.float64), ("n_contacts", np.int64)):
+        for name, dt in SERIES_FIELDS.items():
             ts.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dt, chunks=(1024,), **_COMP)
         sn = f.create_group("snapshots")
         sn.create_dataset("t", shape=(0,), maxshape=(None,), dtype=np.float64, chunks=(1024,), **_COMP)
@@ -71,12 +77,26 @@ def _append(ds: h5py.Dataset, data: np.ndarray) -> None:
     ds[n:] = data
 
 
-def append_series(path: str, t: float, ke_per_particle: float, n_contacts: int) -> None:
+def append_series(path: str, t: float, ke_per_particle: float, n_contacts: int,
+                  vx_mean: float) -> None:
+    row = {"t": t, "ke_per_particle": ke_per_particle, "n_contacts": n_contacts, "vx_mean": vx_mean}
     with _open(path, "r+") as f:
         ts = f["timeseries"]
-        _append(ts["t"], np.array([t]))
-        _append(ts["ke_per_particle"], np.array([ke_per_particle]))
-        _append(ts["n_contacts"], np.array([n_contacts], dtype=np.int64))
+        for name, dt in SERIES_FIELDS.items():
+            _append(ts[name], np.array([row[name]], dtype=dt))
+
+
+def read_series(path: str) -> dict[str, np.ndarray]:
+    """The /timeseries datasets as arrays."""
+    with _open(path, "r") as f:
+        return {name: f["timeseries"][name][()] for name in SERIES_FIELDS}
+
+
+def write_state(path: str, group: str, state) -> None:
+    """/initial_state or /final_state (a contract.state.State) into the closed run file."""
+    from contract import state as cstate
+    with _open(path, "r+") as f:
+        cstate.write_state(f, group, state)
 
 
 def append_frame(path: str, t: float, pos: np.ndarray, pos_unwrapped: np.ndarray,
@@ -110,7 +130,7 @@ def truncate(path: str, n_series: int, n_frames: int, n_contacts: int) -> None:
         if have[0] < n_series or have[1] < n_frames or have[2] < n_contacts:
             raise ValueError(f"run file has fewer rows {have} than its checkpoint "
                              f"({n_series}, {n_frames}, {n_contacts})")
-        for name in ("t", "ke_per_particle", "n_contacts"):
+        for name in SERIES_FIELDS:
             f["timeseries"][name].resize(n_series, axis=0)
         for name in ("t", "pos", "pos_unwrapped", "vel"):
             f["snapshots"][name].resize(n_frames, axis=0)

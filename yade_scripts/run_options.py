@@ -11,10 +11,26 @@ import os
 import sys
 from typing import Mapping, Sequence
 
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+if REPO not in sys.path:
+    sys.path.insert(0, REPO)  # the shared contract/ package
+
+from contract import steady  # noqa: E402
+
 PROG = "chute.py"
 
 # verletDist (in d) chosen by measurement on the 972-sphere chute at k = 2e6: see bench_soft.py.
 DEFAULT_VERLET_DIST = 0.1
+# defaults of the options whose explicit use is checked (docs/data-format.md section 4):
+# their argparse default is None, resolved in validate()
+DEFAULT_THETA_START = 30.0
+DEFAULT_SPIN_UP_KE = 50.0
+DEFAULT_T_START = 100.0
+DEFAULT_T_AVG_START = 100.0
+DEFAULT_T_END = 600.0
+DEFAULT_T_MAX = 3000.0
+DEFAULT_BLOCK_LENGTH = 100.0
+FLAG_OPTIONS = ("overwrite", "resume", "until_steady")
 
 
 class OptionError(ValueError):
@@ -34,14 +50,33 @@ For pairs, i is YADE's body 1 of the interaction.  While running, the checkpoint
 FILE.ckpt.yade.gz (YADE O.save) and a copy of the run file as it was then, FILE.ckpt.h5, sit
 next to the run file (--resume puts the copy back if a kill during a write left the run file
 unreadable); both are removed on completion.
+protocol (docs/data-format.md section 4, the same options and attributes as ed_c/edchute):
+gravity is tilted to --theta-start until the first time-series row with KE/N >= --spin-up-ke
+or until --t-start, whichever comes first (root attributes spin_up_ke, t_switch, NaN until the
+switch, and ke_at_switch).  /initial_state and /final_state (pos with x, z wrapped; vel is
+YADE's leapfrog state.vel; theta_deg the inclination at that time) are written at t = 0 and at every checkpoint and at the end; root
+attribute protocol is a one-line history.  --init FILE starts from /final_state of FILE at
+--theta with no spin-up (t_switch = 0, spin_up_ke = 0, t_start = 0, theta_start_deg = theta;
+attributes init_file, init_model, init_t, init_protocol, init_max_shift = 0).  The steady
+criterion (contract/steady.py) is evaluated at every row once t - t_switch >= --steady-window:
+attributes t_steady, steady_verdict, steady_t_check, steady_{ke,vx}_{mean,drift,drift_err},
+steady_window, steady_tol, steady_z, until_steady, t_max, block_length (a fixed window
+records t_max = t_end and block_length = (t_end - t_avg_start) / n_blocks), n_blocks.  With
+--until-steady the window opens at the first steady row (t_avg_start; t_end = t_avg_start +
+n_blocks * block_length, even if that is past --t-max, which only bounds the search); before
+that t_avg_start and t_end are NaN; if it never holds the run ends complete at --t-max with no
+snapshots; before the window opens it stops early (exit 3) when the verdict is collapsed, or
+accelerating with the window's KE mean above ke_at_switch (a runaway).  KE/N in m g d, times in sqrt(d/g).
 exit status: 0 done, 2 bad input (one line on stderr, no file written), 3 the run was stopped
-by a state check (non-finite velocity, overlap > 0.05, sphere near the cell top; the file stays
-readable with complete = false).
+by a state check (non-finite velocity, overlap > 0.05, sphere near the cell top) or, with
+--until-steady, by the steady criterion (collapsed or runaway); the file stays readable with
+complete = false and stop_reason set.
 """
 
 
 class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
-    pass
+    def _get_help_string(self, action):  # options defaulting to None state their default themselves
+        return action.help if action.default is None else super()._get_help_string(action)
 
 
 class _OneLineParser(argparse.ArgumentParser):
@@ -63,8 +98,13 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=_HelpFormatter)
     a = p.add_argument
     a("--theta", type=float, default=14.5, help="steady inclination, degrees")
-    a("--theta-start", type=float, default=30.0, help="spin-up inclination for t < t-start, degrees")
-    a("--t-start", type=float, default=10.0, help="end of the spin-up, sqrt(d/g)")
+    a("--theta-start", type=float, default=None,
+      help=f"spin-up inclination, degrees (default: {DEFAULT_THETA_START:g})")
+    a("--spin-up-ke", type=float, default=None, metavar="KE",
+      help="the spin-up ends at the first time-series row with KE/N >= KE (KE per particle, "
+           f"m g d = 1); 0: the clock (--t-start) only (default: {DEFAULT_SPIN_UP_KE:g})")
+    a("--t-start", type=float, default=None,
+      help=f"the spin-up ends at this time at the latest, sqrt(d/g) (default: {DEFAULT_T_START:g})")
     a("--e", type=float, default=0.9, help="restitution coefficient of a pair collision (sets gamma, Eq. 10)")
     a("--k", type=float, default=2e6, help="normal stiffness, mg/d")
     a("--dt-divisor", type=float, default=70.0, help="dt = t_col / divisor (t_col from Eq. 8)")
@@ -72,8 +112,33 @@ def build_parser() -> argparse.ArgumentParser:
     a("--lx", type=int, default=10, help="periodic cell length in x (flow), d")
     a("--lz", type=int, default=10, help="periodic cell length in z (neutral), d")
     a("--seed", type=int, default=1, help="seed of the initial Gaussian velocities (numpy PCG64)")
-    a("--t-avg-start", type=float, default=100.0, help="start of the averaging window (snapshots), sqrt(d/g)")
-    a("--t-end", type=float, default=600.0, help="end of the run, sqrt(d/g)")
+    a("--init", type=str, default=None, metavar="FILE",
+      help="start from /final_state of FILE (a hard or soft run file or a soft profile file with "
+           "the same lx, lz and number of flowing spheres): t = 0 at --theta, no spin-up "
+           "(excludes --spin-up-ke, --t-start, --theta-start)")
+    a("--t-avg-start", type=float, default=None,
+      help=f"start of the averaging window (snapshots), sqrt(d/g) (default: {DEFAULT_T_AVG_START:g})")
+    a("--t-end", type=float, default=None, help=f"end of the run, sqrt(d/g) (default: {DEFAULT_T_END:g})")
+    a("--until-steady", action="store_true",
+      help="open the averaging window at the first time-series row where the steady criterion "
+           "holds and run --n-blocks blocks of --block-length from there (excludes --t-avg-start "
+           "and --t-end); stop at --t-max if it never holds")
+    a("--steady-window", type=float, default=steady.DEFAULT_WINDOW,
+      help="window W of the steady criterion (docs/data-format.md 4.3), sqrt(d/g); needs at "
+           "least 20 time-series rows")
+    a("--steady-tol", type=float, default=steady.DEFAULT_TOL,
+      help="steady criterion: largest drift across half a window, relative to the window mean")
+    a("--steady-z", type=float, default=steady.DEFAULT_Z,
+      help="steady criterion: largest drift in units of its block standard error")
+    a("--t-max", type=float, default=None,
+      help="--until-steady only: end of the run if the criterion never holds, sqrt(d/g) "
+           f"(default: {DEFAULT_T_MAX:g}; a fixed window records t_max = t_end)")
+    a("--block-length", type=float, default=None,
+      help="--until-steady only: length of one averaging block, sqrt(d/g) (default: "
+           f"{DEFAULT_BLOCK_LENGTH:g}; a fixed window records (t_end - t_avg_start) / n_blocks)")
+    a("--n-blocks", type=int, default=5,
+      help="blocks of the averaging window (>= 2); with --until-steady t_end = t_avg_start + "
+           "n_blocks * block_length; recorded as n_blocks")
     a("--dt-series", type=float, default=0.5, help="time-series interval over the whole run, sqrt(d/g)")
     a("--dt-snapshot", type=float, default=0.1, help="snapshot interval inside the averaging window, sqrt(d/g)")
     a("--checkpoint-every", type=float, default=10.0, help="simulated time between checkpoints (O.save next to --out), sqrt(d/g)")
@@ -91,11 +156,51 @@ def _finite(name: str, v: float) -> None:
         raise OptionError(f"--{name} must be finite, got {v}")
 
 
+def _resolve_protocol(ns: argparse.Namespace) -> None:
+    """Section 4: --init excludes the spin-up options, --until-steady the fixed window; fill in
+    the defaults of the options left out (their argparse default is None)."""
+    ns.init = ns.init or ""
+    if ns.init:
+        given = [o for o in ("spin_up_ke", "t_start", "theta_start") if getattr(ns, o) is not None]
+        if given:
+            raise OptionError(f"--init excludes {', '.join('--' + o.replace('_', '-') for o in given)} "
+                              "(a warm start has no spin-up: it starts at --theta)")
+        ns.spin_up_ke, ns.t_start, ns.theta_start = 0.0, 0.0, ns.theta
+    else:
+        for name, default in (("spin_up_ke", DEFAULT_SPIN_UP_KE), ("t_start", DEFAULT_T_START),
+                              ("theta_start", DEFAULT_THETA_START)):
+            if getattr(ns, name) is None:
+                setattr(ns, name, default)
+    if ns.until_steady:
+        given = [o for o in ("t_avg_start", "t_end") if getattr(ns, o) is not None]
+        if given:
+            raise OptionError(f"--until-steady excludes {', '.join('--' + o.replace('_', '-') for o in given)} "
+                              "(the steady criterion opens the averaging window)")
+        ns.t_avg_start = ns.t_end = math.nan
+        if ns.t_max is None:
+            ns.t_max = DEFAULT_T_MAX
+        if ns.block_length is None:
+            ns.block_length = DEFAULT_BLOCK_LENGTH
+    else:
+        given = [o for o in ("t_max", "block_length") if getattr(ns, o) is not None]
+        if given:
+            raise OptionError(f"{' and '.join('--' + o.replace('_', '-') for o in given)} belong to "
+                              "--until-steady (a fixed window ends at --t-end)")
+        if ns.t_avg_start is None:
+            ns.t_avg_start = DEFAULT_T_AVG_START
+        if ns.t_end is None:
+            ns.t_end = DEFAULT_T_END
+
+
 def validate(ns: argparse.Namespace) -> argparse.Namespace:
-    """Raise OptionError naming the first bad value; return ns unchanged otherwise."""
-    for name in ("theta", "theta_start", "t_start", "e", "k", "dt_divisor", "t_avg_start",
-                 "t_end", "dt_series", "dt_snapshot", "checkpoint_every", "verlet_dist",
-                 "progress_every"):
+    """Raise OptionError naming the first bad value; return ns with the section-4 defaults
+    resolved (t_avg_start and t_end are NaN with --until-steady)."""
+    _resolve_protocol(ns)
+    names = ["theta", "theta_start", "spin_up_ke", "t_start", "e", "k", "dt_divisor", "dt_series",
+             "dt_snapshot", "checkpoint_every", "verlet_dist", "progress_every", "steady_window",
+             "steady_tol", "steady_z"]
+    names += ["t_max", "block_length"] if ns.until_steady else ["t_avg_start", "t_end"]
+    for name in names:
         _finite(name.replace("_", "-"), getattr(ns, name))
     if ns.out is None:
         raise OptionError("--out FILE is required")
@@ -113,12 +218,29 @@ def validate(ns: argparse.Namespace) -> argparse.Namespace:
         raise OptionError(f"--layers must be >= 1, got {ns.layers}")
     if ns.lx < 3 or ns.lz < 3:
         raise OptionError(f"--lx and --lz must be >= 3, got {ns.lx}, {ns.lz}")
-    if not 0.0 <= ns.t_start <= ns.t_avg_start < ns.t_end:
+    if ns.spin_up_ke < 0:
+        raise OptionError(f"--spin-up-ke must be >= 0, got {ns.spin_up_ke}")
+    if ns.until_steady:
+        if not 0.0 <= ns.t_start < ns.t_max:
+            raise OptionError("times out of order: need 0 <= t-start < t-max, got "
+                              f"{ns.t_start}, {ns.t_max}")
+    elif not 0.0 <= ns.t_start <= ns.t_avg_start < ns.t_end:
         raise OptionError("times out of order: need 0 <= t-start <= t-avg-start < t-end, got "
                           f"{ns.t_start}, {ns.t_avg_start}, {ns.t_end}")
-    for name in ("dt_series", "dt_snapshot", "checkpoint_every", "verlet_dist", "progress_every"):
+    if ns.n_blocks < 2:
+        raise OptionError(f"--n-blocks must be >= 2, got {ns.n_blocks}")
+    if not ns.until_steady:  # what the fixed window amounts to (as ed_c/edchute records it)
+        ns.t_max, ns.block_length = ns.t_end, (ns.t_end - ns.t_avg_start) / ns.n_blocks
+    for name in ("dt_series", "dt_snapshot", "checkpoint_every", "verlet_dist", "progress_every",
+                 "steady_window", "t_max", "block_length"):
         if getattr(ns, name) <= 0:
             raise OptionError(f"--{name.replace('_', '-')} must be > 0, got {getattr(ns, name)}")
+    for name in ("steady_tol", "steady_z"):
+        if getattr(ns, name) < 0:
+            raise OptionError(f"--{name.replace('_', '-')} must be >= 0, got {getattr(ns, name)}")
+    if ns.until_steady and steady.rows_per_sub(ns.steady_window, ns.dt_series) == 0:
+        raise OptionError(f"--until-steady: --steady-window {ns.steady_window} holds fewer than 20 "
+                          f"rows of --dt-series {ns.dt_series}, too few for the steady criterion")
     if ns.resume and ns.overwrite:
         raise OptionError("--resume and --overwrite exclude each other")
     if ns.resume:
@@ -126,6 +248,8 @@ def validate(ns: argparse.Namespace) -> argparse.Namespace:
             raise OptionError(f"--resume: no run file {ns.out}")
     elif os.path.exists(ns.out) and not ns.overwrite:
         raise OptionError(f"{ns.out} exists (use --overwrite to replace it or --resume to continue it)")
+    if ns.init and not ns.resume and not os.path.isfile(ns.init):
+        raise OptionError(f"--init: no file {ns.init}")
     parent = os.path.dirname(os.path.abspath(ns.out))
     if not os.path.isdir(parent):
         raise OptionError(f"cannot write --out {ns.out}: directory {parent} does not exist")
@@ -141,9 +265,11 @@ def table_argv(table: Mapping[str, object]) -> list[str]:
         if key in ("description",) or key.startswith("!"):
             continue
         opt = "--" + key.replace("_", "-")
-        if key in ("overwrite", "resume"):
+        if key in FLAG_OPTIONS:
             if value:
                 argv.append(opt)
+        elif value is None:  # an option left at its (resolved-later) default
+            continue
         else:
             argv += [opt, str(value)]
     return argv

@@ -1,0 +1,118 @@
+"""`python -m analysis window`: bracket a model's steady window in θ (analysis/window.py)."""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import shlex
+import sys
+
+from .errors import AnalysisError
+from .window import Point, Search, grid, read_result, write_result
+from .window_figure import window_figure
+from .window_runs import HardRunner, SoftRunner, continuum_exists
+
+DEFAULT_HOLDUP = 9.72   # the paper's scene: 972 spheres on a 10 x 10 base
+
+
+def add_parser(sub) -> None:
+    w = sub.add_parser("window", help="bracket the steady window in θ (scan + bisection)",
+                       description="Find the range of inclinations θ (degrees) where a model flows "
+                       "steadily, from the energetic start (docs/data-format.md §4). hard: scan "
+                       "--theta-range every --step, then bisect both edges to ±--tol for each of "
+                       "--seeds seeds (edchute --until-steady; each run is classed below / steady / "
+                       "above / open from the verdict its file records). soft: YADE at k = --k, "
+                       "warm-started from the hard runs of --hard, at the hard window's lower edge, "
+                       "centre and upper edge. continuum: where `continuum solve` with the predictive "
+                       "Johnson–Jackson wall finds a steady solution, every --step. Writes "
+                       "OUT/window_<model>.json and OUT/window_<model>.png; finished runs are reused.")
+    w.add_argument("--model", choices=("hard", "soft", "continuum"), required=True)
+    w.add_argument("--theta-range", type=float, nargs=2, metavar=("A", "B"), help="degrees, 0 < A < B < 90")
+    w.add_argument("--step", type=float, default=0.5, help="scan step in degrees (default 0.5)")
+    w.add_argument("--tol", type=float, default=0.1, help="half-width of a bisected edge in degrees (default 0.1)")
+    w.add_argument("--seeds", type=int, default=2, help="seeds 1 … N of the initial velocities (default 2)")
+    w.add_argument("--jobs", type=int, default=2, help="runs at once (default 2, one per core)")
+    w.add_argument("--k", type=float, help="soft: stiffness k in mg/d")
+    w.add_argument("--hard", metavar="JSON", help="soft: the hard search's window_hard.json")
+    w.add_argument("--holdup", type=float, default=DEFAULT_HOLDUP, help="continuum: particles per unit base area (default 9.72)")
+    w.add_argument("--closures", nargs="+", default=["jr85", "jenkins2007", "gd99"], help="continuum closures")
+    w.add_argument("--run-args", default="", help="extra options for every run, e.g. '--block-length 50'")
+    w.add_argument("-o", "--output", required=True, help="output directory")
+
+
+def _check(args) -> None:
+    if args.model in ("hard", "continuum"):
+        if args.theta_range is None:
+            raise AnalysisError(f"--model {args.model} needs --theta-range A B")
+        a, b = args.theta_range
+        if not (0 < a < b < 90) or not all(map(math.isfinite, (a, b))):
+            raise AnalysisError(f"--theta-range {a} {b}: need 0 < A < B < 90 degrees")
+    if not (args.step > 0 and math.isfinite(args.step)):
+        raise AnalysisError(f"--step must be > 0, got {args.step}")
+    if not (args.tol > 0 and math.isfinite(args.tol)):
+        raise AnalysisError(f"--tol must be > 0, got {args.tol}")
+    if args.seeds < 1 or args.jobs < 1:
+        raise AnalysisError("--seeds and --jobs must be at least 1")
+    if args.model == "soft":
+        if args.k is None or not args.k > 0:
+            raise AnalysisError("--model soft needs --k K > 0")
+        if args.hard is None or not os.path.isfile(args.hard):
+            raise AnalysisError("--model soft needs --hard window_hard.json from a hard search")
+    if args.model == "continuum" and not args.holdup > 0:
+        raise AnalysisError(f"--holdup must be > 0, got {args.holdup}")
+
+
+def _say(msg: str) -> None:
+    print(f"window: {msg}", file=sys.stderr, flush=True)
+
+
+def run(args) -> int:
+    _check(args)
+    os.makedirs(args.output, exist_ok=True)
+    extra = shlex.split(args.run_args)
+    js = os.path.join(args.output, f"window_{args.model}.json")
+    seeds = list(range(1, args.seeds + 1))
+    if args.model == "hard":
+        s = Search(HardRunner(os.path.join(args.output, "runs"), extra), args.jobs, _say)
+        thetas = grid(*args.theta_range, args.step)
+        _say(f"scan of {len(thetas)} angles x {len(seeds)} seeds")
+        s.scan(thetas, seeds, args.jobs)
+        _say(f"bisecting both edges to ±{args.tol:g} deg")
+        edges = s.edges(seeds, args.tol, args.jobs)
+        res = write_result(js, "hard", "hard (ED)", list(s.points.values()), edges,
+                           {"tol": args.tol, "run_args": args.run_args})
+    elif args.model == "soft":
+        hard = read_result(args.hard)
+        lo, hi = hard["lower"][1], hard["upper"][0]      # the innermost steady ends of the brackets
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            raise AnalysisError(f"{args.hard}: the hard window has no bracketed edges")
+        thetas = sorted({round(lo, 4), round(0.5 * (lo + hi), 4), round(hi, 4)})
+        files = {p["theta"]: p["path"] for p in hard["points"] if p["cls"] == "steady" and p["seed"] == 1}
+        if not files:
+            raise AnalysisError(f"{args.hard}: no steady hard run to warm-start from")
+        runner = SoftRunner(os.path.join(args.output, "runs"), args.k, files, extra)
+        s = Search(runner, args.jobs, _say)
+        s.scan(thetas, seeds[:1], args.jobs)
+        res = write_result(js.replace(".json", f"_k{args.k:g}.json"), "soft", f"soft k={args.k:g}",
+                           list(s.points.values()), [], {"k": args.k, "thetas": thetas, "run_args": args.run_args})
+        js = js.replace(".json", f"_k{args.k:g}.json")
+    else:
+        pts = []
+        for cl in args.closures:
+            for th in grid(*args.theta_range, args.step):
+                out = os.path.join(args.output, "runs", f"continuum_{cl}_theta{th:g}.h5")
+                os.makedirs(os.path.dirname(out), exist_ok=True)
+                ok = continuum_exists(th, args.holdup, cl, out)
+                pts.append(Point(theta=th, seed=0, verdict="solution" if ok else "no_solution",
+                                 cls="steady" if ok else "open", path=out if ok else "", t_reached=math.nan))
+                _say(f"{cl} theta={th:g}: {'solution' if ok else 'no steady solution'}")
+        res = write_result(js, "continuum", "continuum (Johnson–Jackson wall)", pts, [],
+                           {"holdup": args.holdup, "closures": args.closures})
+    png = js.replace(".json", ".png")
+    window_figure([res], png)
+    for name in ("lower", "upper"):
+        lo, hi = res.get(name, (math.nan, math.nan))
+        if math.isfinite(lo):
+            _say(f"{name} edge in [{lo:g}, {hi:g}] deg")
+    print(f"{js}: {len(res['points'])} runs; figure {png}")
+    return 0

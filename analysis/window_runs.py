@@ -1,0 +1,119 @@
+"""The runners of the window search (analysis/window.py): one θ, one seed → one run file → a
+Point.  Hard: ed_c/edchute from the energetic start with --until-steady.  Soft: YADE's
+chute.py warm-started (--init) from a hard state, --until-steady.  A finished file is reused,
+so an interrupted search resumes where it stopped."""
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+from typing import Sequence
+
+import h5py
+import numpy as np
+
+from .compare import bulk_range
+from .profiles import surface_height
+from .window import Point, classify
+
+ROOT = Path(__file__).resolve().parents[1]
+EDCHUTE = ROOT / "ed_c" / "edchute"
+CHUTE = ROOT / "yade_scripts" / "chute.py"
+
+
+def _attrs(path: str) -> dict:
+    with h5py.File(path, "r", locking=False) as f:
+        return {k: (v.decode() if isinstance(v, bytes) else (v.item() if hasattr(v, "item") else v))
+                for k, v in f.attrs.items()}
+
+
+def bulk_nu(path: str) -> float:
+    """Mean ν of the coarse strips in the bulk (analysis/compare.py's bulk), NaN without profiles."""
+    with h5py.File(path, "r", locking=False) as f:
+        if "profiles/coarse" not in f:
+            return math.nan
+        g = f["profiles/coarse"]
+        y, nu = g["y"][()], g["nu"][()]
+    lo, hi = bulk_range(surface_height(y, nu))
+    sel = (y >= lo) & (y <= hi) & np.isfinite(nu)
+    return float(np.mean(nu[sel])) if np.any(sel) else math.nan
+
+
+def point_of(path: str, theta: float, seed: int) -> Point:
+    a = _attrs(path)
+    v = str(a.get("steady_verdict", "not_steady"))
+    cls = classify(v)
+    return Point(theta=theta, seed=seed, verdict=v, cls=cls,
+                 ke=float(a.get("steady_ke_mean", math.nan)) if cls == "steady" else math.nan,
+                 nu_bulk=bulk_nu(path) if cls == "steady" else math.nan,
+                 t_steady=float(a.get("t_steady", math.nan)), t_reached=float(a.get("t_reached", a.get("t_end", math.nan))),
+                 wall_seconds=float(a.get("wall_seconds", math.nan)), path=path)
+
+
+def finished(path: str) -> bool:
+    """A run file that needs no more work: complete, or stopped with a reason."""
+    try:
+        a = _attrs(path)
+    except OSError:
+        return False
+    return bool(a.get("complete")) or bool(str(a.get("stop_reason", "")).strip())
+
+
+class HardRunner:
+    def __init__(self, out_dir: str, extra: Sequence[str] = ()):
+        self.out_dir, self.extra = out_dir, list(extra)
+        os.makedirs(out_dir, exist_ok=True)
+
+    def path(self, theta: float, seed: int) -> str:
+        return os.path.join(self.out_dir, f"hard_theta{theta:g}_seed{seed}.h5")
+
+    def __call__(self, theta: float, seed: int) -> Point:
+        out = self.path(theta, seed)
+        if not finished(out):
+            cmd = [str(EDCHUTE), "--theta", repr(theta), "--seed", str(seed), "--until-steady",
+                   "--out", out, "--overwrite", "--quiet"] + self.extra
+            r = subprocess.run(cmd, capture_output=True, text=True)
+            if r.returncode not in (0, 3):
+                raise RuntimeError(f"edchute failed at theta={theta} seed={seed}: {r.stderr.strip()}")
+        return point_of(out, theta, seed)
+
+
+class SoftRunner:
+    """k fixed; the warm start is the hard run file at the same θ (or the nearest θ) given by
+    `hard_files` {θ: path}."""
+
+    def __init__(self, out_dir: str, k: float, hard_files: dict[float, str], extra: Sequence[str] = ()):
+        self.out_dir, self.k, self.hard, self.extra = out_dir, k, hard_files, list(extra)
+        os.makedirs(out_dir, exist_ok=True)
+
+    def path(self, theta: float, seed: int) -> str:
+        return os.path.join(self.out_dir, f"soft_k{self.k:g}_theta{theta:g}_seed{seed}.h5")
+
+    def source(self, theta: float) -> str:
+        best = min(self.hard, key=lambda t: abs(t - theta))
+        return self.hard[best]
+
+    def __call__(self, theta: float, seed: int) -> Point:
+        out = self.path(theta, seed)
+        if not finished(out):
+            resume = os.path.exists(out) and os.path.exists(out + ".ckpt.yade.gz")
+            cmd = ["yade", "-n", "-x", str(CHUTE), "--theta", repr(theta), "--k", repr(self.k),
+                   "--seed", str(seed), "--init", self.source(theta), "--until-steady", "--out", out] + self.extra
+            if resume:
+                cmd = ["yade", "-n", "-x", str(CHUTE), "--out", out, "--resume"]
+            elif os.path.exists(out):
+                cmd.append("--overwrite")
+            r = subprocess.run(cmd, capture_output=True, text=True)
+            if r.returncode not in (0, 3):
+                raise RuntimeError(f"chute.py failed at theta={theta} k={self.k}: {r.stderr.strip()[-2000:]}")
+        return point_of(out, theta, seed)
+
+
+def continuum_exists(theta: float, holdup: float, closure: str, out: str, e: float = 0.9) -> bool:
+    """Whether `continuum solve` with the predictive (Johnson–Jackson) wall finds a steady solution."""
+    cmd = [sys.executable, "-m", "continuum", "solve", "--theta", repr(theta), "--holdup", repr(holdup),
+           "--e", repr(e), "--closure", closure, "--base-bc", "johnson-jackson", "-o", out]
+    r = subprocess.run(cmd, capture_output=True, text=True, cwd=str(ROOT))
+    return r.returncode == 0

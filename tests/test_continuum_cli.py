@@ -1,0 +1,114 @@
+"""`python -m continuum solve` options (continuum/cli.py): the default restitution coefficient,
+and --theta / --holdup / --e checked before any file is read or solver built."""
+
+import h5py
+import numpy as np
+import pytest
+
+import continuum.cli as cli
+from continuum.cli import E_DEFAULT, main
+from contract.profile_file import SCHEMA_VERSION
+
+BASE = ["--base-slip", "1.0", "--base-T", "0.5", "--cells", "60"]
+
+
+@pytest.fixture
+def nothing_else_runs(monkeypatch):
+    """Fail the test if the CLI reads a file or builds a closure or solver."""
+    def boom(*a, **k):
+        raise AssertionError("the CLI went past the option checks")
+    for name in ("read_particle_base", "_read_continuum_attrs", "get_closure", "ChuteProblem",
+                 "_find_solution", "MeasuredBase", "JohnsonJackson1987"):
+        monkeypatch.setattr(cli, name, boom)
+
+
+@pytest.fixture
+def closure_e(monkeypatch):
+    """Record the e the closure is built with, then stop the run there."""
+    seen = []
+
+    def fake(name, e):
+        seen.append(e)
+        raise cli.ClosureDomainError("stopped by the test")
+    monkeypatch.setattr(cli, "get_closure", fake)
+    return seen
+
+
+@pytest.mark.parametrize("opts,words", [
+    (["--theta", "nan", "--holdup", "9.72"], ["--theta", "finite"]),
+    (["--theta", "inf", "--holdup", "9.72"], ["--theta", "finite"]),
+    (["--theta", "0", "--holdup", "9.72"], ["--theta", "out of range", "(0, 90)"]),
+    (["--theta", "-3", "--holdup", "9.72"], ["--theta", "out of range"]),
+    (["--theta", "90", "--holdup", "9.72"], ["--theta", "out of range"]),
+    (["--theta", "14.5", "--holdup", "nan"], ["--holdup", "finite"]),
+    (["--theta", "14.5", "--holdup=-inf"], ["--holdup", "finite"]),
+    (["--theta", "14.5", "--holdup", "0"], ["--holdup", "out of range", "> 0"]),
+    (["--theta", "14.5", "--holdup", "-2"], ["--holdup", "out of range"]),
+    (["--theta", "14.5", "--holdup", "9.72", "--e", "1.5"], ["--e", "out of range", "(0, 1]"]),
+    (["--theta", "14.5", "--holdup", "9.72", "--e", "nan"], ["--e", "finite"]),
+    # before the files: a missing --from-profile / --continue-from file is not what is reported
+    (["--theta", "nan", "--from-profile", "/no/such/prof.h5"], ["--theta", "finite"]),
+    (["--holdup", "-1", "--continue-from", "/no/such/sol.h5"], ["--holdup", "out of range"]),
+])
+def test_bad_theta_holdup_e_one_line_before_anything_else(opts, words, nothing_else_runs, tmp_path, capsys):
+    out = tmp_path / "c.h5"
+    assert main(["solve", *opts, *BASE, "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("continuum: error: "), err
+    for w in words:
+        assert w in err[0], (w, err[0])
+    assert not out.exists()
+
+
+def test_e_defaults_to_that_of_edchute(closure_e, tmp_path, capsys):
+    assert E_DEFAULT == 0.9
+    assert main(["solve", "--theta", "14.5", "--holdup", "9.72", *BASE, "-o", str(tmp_path / "c.h5")]) == 2
+    assert closure_e == [0.9]
+    assert main(["solve", "--theta", "14.5", "--holdup", "9.72", "--e", "0.8", *BASE,
+                 "-o", str(tmp_path / "c.h5")]) == 2
+    assert closure_e == [0.9, 0.8]
+
+
+def write_particle_profile(path, e=0.7, theta=14.5, holdup=9.72):
+    with h5py.File(path, "w") as f:
+        f.attrs.update({"schema_version": SCHEMA_VERSION, "model": "hard", "theta_deg": theta, "e": e, "holdup": holdup})
+        for name, dy in (("coarse", 1.0), ("fine", 0.1)):
+            yy = np.arange(0.5 * dy, 30.0, dy)
+            g = f.create_group(f"profiles/{name}")
+            g.attrs["dy"] = dy
+            g["y"] = yy
+            g["n"] = np.where(yy < 12, 0.9, 0.0)
+            for d in ("vx", "T", "nu", "P", "tau_xy", "q_y", "Gamma"):
+                g[d] = np.full_like(yy, 0.5)
+
+
+def test_the_files_e_beats_the_default(closure_e, tmp_path):
+    prof = tmp_path / "hard.h5"
+    write_particle_profile(prof, e=0.7)
+    assert main(["solve", "--from-profile", str(prof), "-o", str(tmp_path / "c.h5")]) == 2
+    assert closure_e == [0.7]
+    assert main(["solve", "--from-profile", str(prof), "--e", "0.95", "-o", str(tmp_path / "c.h5")]) == 2
+    assert closure_e == [0.7, 0.95]
+
+
+def test_bad_values_from_a_file_are_reported_with_the_file(tmp_path, capsys):
+    prof = tmp_path / "hard.h5"
+    write_particle_profile(prof, theta=95.0)
+    assert main(["solve", "--from-profile", str(prof), "-o", str(tmp_path / "c.h5")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(prof) in err[0] and "theta 95" in err[0] and "out of range" in err[0]
+
+
+def test_solve_without_e_writes_e_0_9(tmp_path):
+    out = tmp_path / "c.h5"
+    assert main(["solve", "--theta", "14.5", "--holdup", "9.72", "--base-slip", "1.0", "--base-T", "0.5",
+                 "--cells", "100", "-o", str(out)]) == 0
+    with h5py.File(out) as f:
+        assert f.attrs["e"] == 0.9
+
+
+def test_help_states_the_default_and_the_ranges(capsys):
+    with pytest.raises(SystemExit):
+        main(["solve", "--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    assert "default 0.9" in out and "(0, 90)" in out

@@ -1,0 +1,71 @@
+"""The window search (analysis/window.py) against a stub model whose window is known: the
+bisected brackets must hold the true edges and be no wider than 2·tol; runs are never repeated."""
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from analysis.__main__ import main
+from analysis.window import Point, Search, classify, combined, grid, write_result
+from analysis.window_figure import window_figure
+
+LOW, HIGH = 13.02, 14.37
+
+
+def stub(theta: float, seed: int, calls: list) -> Point:
+    calls.append((theta, seed))
+    lo, hi = LOW + 0.03 * seed, HIGH - 0.02 * seed       # each seed its own edges
+    v = "collapsed" if theta < lo - 0.5 else "stopping" if theta < lo else "steady" if theta <= hi else "accelerating"
+    return Point(theta, seed, v, classify(v), ke=10 + theta if v == "steady" else math.nan)
+
+
+def test_bisection_brackets_both_edges_of_every_seed():
+    calls: list = []
+    s = Search(lambda t, k: stub(t, k, calls), jobs=2)
+    s.scan(grid(12, 15.5, 0.5), [1, 2], 2)
+    edges = s.edges([1, 2], 0.1, 2)
+    assert len(edges) == 4
+    for e in edges:
+        lo, hi = (LOW + 0.03 * e.seed, HIGH - 0.02 * e.seed)
+        edge = lo if e.name == "lower" else hi
+        assert e.lo < edge <= e.hi or e.lo <= edge < e.hi, e
+        assert e.width <= 0.2 + 1e-9
+        assert (e.lo_verdict, e.hi_verdict) == (("stopping", "steady") if e.name == "lower" else ("steady", "accelerating"))
+    assert len(calls) == len(set(calls))                 # cached: no run twice
+    lo, hi = combined(edges, "lower")
+    assert lo < LOW + 0.03 and hi >= LOW + 0.06
+
+
+def test_an_open_run_stops_the_bisection_and_says_so():
+    def runner(theta, seed):
+        v = "stopping" if theta < 13 else "not_steady" if theta < 13.5 else "steady"
+        return Point(theta, seed, v, classify(v), t_reached=3000.0)
+    s = Search(runner)
+    s.scan([12.0, 14.0], [1], 1)
+    e = s.bisect("lower", 1, 0.1)
+    assert (e.lo, e.hi) == (12.0, 14.0) and "not_steady" in e.note
+
+
+def test_result_file_and_figure(tmp_path):
+    calls: list = []
+    s = Search(lambda t, k: stub(t, k, calls))
+    s.scan(grid(12, 15, 1.0), [1], 1)
+    edges = s.edges([1], 0.1, 1)
+    res = write_result(str(tmp_path / "w.json"), "hard", "stub", list(s.points.values()), edges)
+    back = json.loads((tmp_path / "w.json").read_text())
+    assert back["lower"] == list(res["lower"]) and len(back["points"]) == len(s.points)
+    window_figure([back], str(tmp_path / "w.png"))
+    assert (tmp_path / "w.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("argv,msg", [
+    (["--model", "hard"], "needs --theta-range"),
+    (["--model", "hard", "--theta-range", "15", "12"], "0 < A < B < 90"),
+    (["--model", "soft", "--k", "2e5"], "--hard"),
+    (["--model", "hard", "--theta-range", "12", "13", "--tol", "0"], "--tol"),
+])
+def test_bad_window_options(tmp_path, capsys, argv, msg):
+    assert main(["window", "-o", str(tmp_path)] + argv) == 2
+    assert msg in capsys.readouterr().err
