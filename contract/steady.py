@@ -14,6 +14,7 @@ from typing import Sequence
 VERDICTS = ("steady", "stopping", "accelerating", "collapsed", "not_steady")
 N_SUB = 10          # sub-blocks per window (5 per half)
 KE_FLOOR = 1e-3     # m g d: below this the flow has come to rest
+RUNAWAY_FACTOR = 2.0  # --until-steady: accelerating above this many times KE/N at the switch
 DEFAULT_WINDOW = 200.0
 DEFAULT_TOL = 0.05
 DEFAULT_Z = 3.0
@@ -127,6 +128,11 @@ def window_check(t: Sequence[float], ke: Sequence[float], vx: Sequence[float], d
     rows = [k for k in range(len(t)) if t0 - 1e-9 <= t[k] <= t1 + 1e-9]
     return check([float(t[k]) for k in rows], [float(ke[k]) for k in rows],
                  [float(vx[k]) for k in rows], dt_series, t1 - t0, tol, z)
+
+
+def runaway(c: Check, ke_at_switch: float) -> bool:
+    """§4.3: an --until-steady search ends as a runaway."""
+    return c.verdict == "accelerating" and c.ke.mean > RUNAWAY_FACTOR * ke_at_switch
 
 
 def as_dict(c: Check) -> dict:

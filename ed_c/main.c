@@ -95,7 +95,7 @@ static const char *HELP =
 "Every run evaluates the steady criterion after the spin-up and records its verdict (steady,\n"
 "stopping, accelerating, collapsed, not_steady) in the file.\n"
 "Exit status: 0 done, 2 bad input, 3 inelastic collapse, a frozen flow or (until-steady) a\n"
-"runaway above the KE at the switch (file valid, complete = 0),\n"
+"runaway above twice the KE at the switch (file valid, complete = 0),\n"
 "4 run failure, 5 stopped by a signal (file valid up to the last checkpoint).\n";
 
 enum { O_OUT = 1, O_OVERWRITE, O_THETA, O_THETA_START, O_T_START, O_E, O_LAYERS, O_LX, O_LZ, O_SEED,
@@ -296,9 +296,9 @@ static void steady_step(Run *R, double wall0, double t, double ke, double vx)
     if (c->verdict == V_STEADY) open_window(R, t);
     else if (c->verdict == V_COLLAPSED)
         stop_run(R, EXIT_COLLAPSE, wall0, "the flow came to rest at t=%.6g: KE/N %.3g below %g (steady criterion)", t, c->ke.mean + c->ke.drift / 2.0, STEADY_KE_FLOOR);
-    else if (c->verdict == V_ACCELERATING && c->ke.mean > R->ke_at_switch)
-        stop_run(R, EXIT_COLLAPSE, wall0, "runaway at t=%.6g: accelerating (KE drift %+.1f%% per half window) with <KE/N> = %.4g above %.4g at the switch", t,
-                 100.0 * c->ke.drift / c->ke.mean, c->ke.mean, R->ke_at_switch);
+    else if (c->verdict == V_ACCELERATING && c->ke.mean > STEADY_RUNAWAY * R->ke_at_switch)
+        stop_run(R, EXIT_COLLAPSE, wall0, "runaway at t=%.6g: accelerating (KE drift %+.1f%% per half window) with <KE/N> = %.4g above %g x %.4g at the switch", t,
+                 100.0 * c->ke.drift / c->ke.mean, c->ke.mean, STEADY_RUNAWAY, R->ke_at_switch);
 }
 
 void protocol_text(const Run *R, char *out, size_t n)

@@ -7,6 +7,7 @@
 
 #define STEADY_NSUB 10          /* sub-blocks per window, 5 per half */
 #define STEADY_KE_FLOOR 1e-3    /* KE/N below which the flow has come to rest */
+#define STEADY_RUNAWAY 2.0      /* until-steady: accelerating above this many times KE/N at the switch is a runaway */
 
 enum { V_STEADY = 0, V_STOPPING, V_ACCELERATING, V_COLLAPSED, V_NOT_STEADY };
 

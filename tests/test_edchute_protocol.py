@@ -128,7 +128,7 @@ def test_runaway_and_collapse_end_with_a_verdict(tmp_path):
     r = run(["--out", tmp_path / "up.h5", "--theta", "30"] + fast)
     assert r.returncode == 3 and "runaway" in r.stderr
     a = attrs(tmp_path / "up.h5")
-    assert a["steady_verdict"] == "accelerating" and a["steady_ke_mean"] > a["ke_at_switch"]
+    assert a["steady_verdict"] == "accelerating" and a["steady_ke_mean"] > 2 * a["ke_at_switch"]
     assert not bool(a["complete"]) and math.isnan(a["t_avg_start"])
     r = run(["--out", tmp_path / "down.h5", "--theta", "5"] + fast)
     assert r.returncode == 3

@@ -152,7 +152,7 @@ def test_until_steady_stops_a_runaway_or_a_collapse(tmp_path, case):
     a, _, _, last = assert_scan_agrees(out)
     assert not a["complete"] and a["stop_reason"] in lines[-1]
     if case == "runaway":
-        assert last.verdict == "accelerating" and last.ke.mean > a["ke_at_switch"]
+        assert last.verdict == "accelerating" and last.ke.mean > steady.RUNAWAY_FACTOR * a["ke_at_switch"]
     else:
         assert last.verdict == "collapsed"
     assert f"stopped: {last.verdict}" in a["protocol"]

@@ -5,8 +5,10 @@
 #  1. hard spheres (ed_c/edchute) from the energetic start (30 deg until KE/N >= 50) until steady,
 #     then the paper's 5 x 100 averaging; and, for the "two basins" figure, the dense start
 #     (--spin-up-ke 0 --t-start 10) at the same angle;
-#  2. soft spheres (YADE, k = 2e5) warm-started from the hard steady state (--init), until their
-#     own steady state, with shorter blocks (5 x 10, criterion window 40) to keep the demo short;
+#  2. soft spheres (YADE, k = 2e5, 2 threads) warm-started from the hard steady state (--init), until
+#     their own steady state, with shorter blocks than the paper's (5 x 20, criterion window 100)
+#     to keep the demo short (a window of 40 was too short: its 50-unit averaging windows drifted
+#     by 5-8 % and were dropped);
 #  3. the JR85 continuum with the hard run's measured base slip and temperature;
 #  4. the validation report, which states every input's steadiness verdict.
 # Durations are in the paper's time units sqrt(d/g); override with DEMO_* environment variables.
@@ -18,7 +20,8 @@ THETA=${DEMO_THETA:-13.4}           # centre of the hard window [12.4-12.75, 14.
 HARD_SEED=${DEMO_HARD_SEED:-1}
 HARD_T_MAX=${DEMO_HARD_T_MAX:-3000}
 SOFT_K=${DEMO_SOFT_K:-2e5}
-SOFT_WINDOW=${DEMO_SOFT_WINDOW:-40}; SOFT_BLOCK=${DEMO_SOFT_BLOCK:-10}; SOFT_T_MAX=${DEMO_SOFT_T_MAX:-150}
+SOFT_WINDOW=${DEMO_SOFT_WINDOW:-100}; SOFT_BLOCK=${DEMO_SOFT_BLOCK:-20}; SOFT_T_MAX=${DEMO_SOFT_T_MAX:-300}
+SOFT_THREADS=${DEMO_SOFT_THREADS:-2}
 mkdir -p "$OUT"
 t0=$(date +%s)
 step() { printf '\n== [%4ds] %s\n' $(( $(date +%s) - t0 )) "$*" >&2; }
@@ -32,8 +35,8 @@ step "hard spheres, dense start (the other basin): theta=$THETA"
 run_ok ed_c/edchute --theta "$THETA" --seed "$HARD_SEED" --spin-up-ke 0 --t-start 10 --until-steady \
   --t-max 1000 --out "$OUT/hard_dense.h5" --overwrite --quiet
 
-step "soft spheres (YADE) k=$SOFT_K, warm-started from the hard state, until steady (blocks 5 x $SOFT_BLOCK)"
-run_ok yade -n -x yade_scripts/chute.py --theta "$THETA" --k "$SOFT_K" --init "$OUT/hard.h5" \
+step "soft spheres (YADE, $SOFT_THREADS threads) k=$SOFT_K, warm-started from the hard state, until steady (blocks 5 x $SOFT_BLOCK)"
+run_ok yade -j "$SOFT_THREADS" -n -x yade_scripts/chute.py --theta "$THETA" --k "$SOFT_K" --init "$OUT/hard.h5" \
   --until-steady --steady-window "$SOFT_WINDOW" --block-length "$SOFT_BLOCK" --t-max "$SOFT_T_MAX" \
   --out "$OUT/soft_run.h5" --overwrite
 

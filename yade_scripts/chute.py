@@ -265,9 +265,10 @@ class Chute:
         if c.verdict == "collapsed":
             self.stop("collapsed", f"steady criterion: the flow has come to rest (verdict collapsed, "
                       f"KE/N {c.ke.mean + c.ke.drift / 2:.4g} < {steady.KE_FLOOR}) at t = {c.t:.6g}")
-        elif c.verdict == "accelerating" and c.ke.mean > self.ke_at_switch:
+        elif steady.runaway(c, self.ke_at_switch):
             self.stop("accelerating", f"steady criterion: runaway (verdict accelerating, window KE/N "
-                      f"mean {c.ke.mean:.4g} > ke_at_switch {self.ke_at_switch:.4g}) at t = {c.t:.6g}")
+                      f"mean {c.ke.mean:.4g} > {steady.RUNAWAY_FACTOR:g} x ke_at_switch "
+                      f"{self.ke_at_switch:.4g}) at t = {c.t:.6g}")
 
     def stop(self, verdict: str, message: str) -> None:
         self.stop_verdict = verdict
