@@ -2,7 +2,7 @@
 PY := .venv/bin/python
 SETUP_STAMP := .venv/.setup-done
 
-.PHONY: setup build test test-c test-py demo bench bench-hard bench-soft bench-continuum study clean
+.PHONY: setup build test test-c test-py demo bench bench-hard bench-soft bench-continuum study study-quick clean
 
 setup: $(SETUP_STAMP)
 $(SETUP_STAMP): tools/setup.sh
@@ -34,8 +34,16 @@ bench-soft: setup
 bench-continuum: setup
 	@$(PY) -m continuum.bench
 
+# The study as a Snakemake workflow (workflow/README.md); finished steps are kept, a killed
+# step is redone (after a hard kill, first: $(SNAKEMAKE) -s workflow/Snakefile --unlock).
+SNAKEMAKE := .venv/bin/snakemake
+STUDY_FLAGS := -s workflow/Snakefile --cores 2 --rerun-incomplete --printshellcmds
+
 study: build
-	@bash tools/study.sh
+	@$(SNAKEMAKE) $(STUDY_FLAGS) --configfile workflow/config/default.yaml
+
+study-quick: build
+	@$(SNAKEMAKE) $(STUDY_FLAGS) --configfile workflow/config/quick.yaml
 
 clean:
 	@$(MAKE) -s -C ed_c clean

@@ -248,4 +248,7 @@ def test_until_steady_drops_a_window_that_fails_its_own_check(tmp_path):
     if r.returncode == 3:
         assert a["steady_verdict"] in ("accelerating", "collapsed") and a["stop_reason"]
     else:
-        assert r.returncode == 0 and a["steady_verdict"] == "steady"
+        assert r.returncode == 0
+    if a["steady_verdict"] == "steady":       # then a later window was opened and passed
+        assert a["t_avg_start"] > a["t_dropped_window"] and st.size > 0
+    assert_scan_agrees(out)

@@ -23,3 +23,9 @@ if ! .venv/bin/python -c "import fipy" 2>/dev/null; then
   echo "setup: installing fipy into .venv" >&2
   .venv/bin/pip install -q "fipy==4.0.3"
 fi
+# Snakemake runs the study (workflow/Snakefile, `make study`); 9.x needs Python >= 3.11.
+SNAKEMAKE_VERSION=9.27.1
+if ! .venv/bin/python -c "import importlib.metadata as m, sys; sys.exit(m.version('snakemake') != '$SNAKEMAKE_VERSION')" 2>/dev/null; then
+  echo "setup: installing snakemake $SNAKEMAKE_VERSION into .venv" >&2
+  .venv/bin/pip install -q "snakemake==$SNAKEMAKE_VERSION"
+fi

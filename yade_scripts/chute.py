@@ -258,8 +258,8 @@ class Chute:
         if c.verdict == "steady" and not math.isfinite(self.t_steady):
             self.t_steady = c.t
             run_file.set_attrs(self.out, t_steady=self.t_steady)
-            if ns.until_steady and not math.isfinite(self.t_avg_start):
-                self.open_window(c.t)
+        if c.verdict == "steady" and ns.until_steady and not math.isfinite(self.t_avg_start):
+            self.open_window(c.t)  # the first steady row, or the next one after a dropped window
         if not ns.until_steady or math.isfinite(self.t_avg_start) or self.failure is not None:
             return  # early ends only while --until-steady is still looking (as ed_c/edchute)
         if c.verdict == "collapsed":

@@ -1,0 +1,203 @@
+"""The study as a Snakemake workflow (workflow/Snakefile, issue 11).
+
+(a) a dry run of the default (paper) config plans every step; (b) the tiny config (64 spheres)
+runs end to end with the local executor into a tmp directory and writes the report; (c) killed
+(SIGKILL to snakemake's process group) after its first job finished and started again, it
+finishes without redoing finished jobs; (d) the SLURM profile parses (dry run with
+snakemake-executor-plugin-slurm, in a venv of its own: the plugin needs numpy >= 2, which the
+project's Debian-numpy .venv must not get).  (b) and (c) take about a minute each."""
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SNAKEFILE = ROOT / "workflow" / "Snakefile"
+CONFIG = ROOT / "workflow" / "config"
+SLURM_PROFILE = ROOT / "workflow" / "profiles" / "slurm"
+SNAKEMAKE_VERSION = "9.27.1"          # as tools/setup.sh
+SLURM_PLUGIN_VERSION = "2.8.0"
+
+
+def _snakemake_cmd() -> list[str]:
+    r = subprocess.run([sys.executable, "-c", "import snakemake"], capture_output=True)
+    if r.returncode != 0:       # not set up yet: install it as tools/setup.sh does
+        inst = subprocess.run([sys.executable, "-m", "pip", "install", "-q", f"snakemake=={SNAKEMAKE_VERSION}"],
+                              capture_output=True, text=True)
+        if inst.returncode != 0:
+            pytest.skip(f"snakemake cannot be installed: {inst.stderr.strip()[-500:]}")
+    return [sys.executable, "-m", "snakemake"]
+
+
+@pytest.fixture(scope="module")
+def smk() -> list[str]:
+    return _snakemake_cmd()
+
+
+def _base(config: str, workdir: Path) -> list[str]:
+    return ["-s", str(SNAKEFILE), "--configfile", str(CONFIG / f"{config}.yaml"), "--directory", str(workdir)]
+
+
+def _job_stats(text: str) -> dict[str, int]:
+    """The 'Job stats' table of a snakemake log: {rule: count}."""
+    stats, on = {}, False
+    for line in text.splitlines():
+        if line.startswith("Job stats"):
+            on, stats = True, {}
+            continue
+        if on:
+            m = re.match(r"^(\w+)\s+(\d+)$", line.strip())
+            if m:
+                stats[m.group(1)] = int(m.group(2))
+            elif stats and not line.strip():
+                on = False
+    return stats
+
+
+def _run(cmd, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, **kw)
+
+
+# -- (a) ---------------------------------------------------------------------------------------
+
+def test_dry_run_default_plans_every_step(smk, tmp_path):
+    r = _run(smk + _base("default", tmp_path) + ["-n", "--cores", "2"], timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    stats = _job_stats(r.stdout + r.stderr)
+    # 2 k values x (window + 3 profiles), 3 closures; the rest once
+    assert stats == {"hard_window": 1, "continuum_window": 1, "soft_window": 2, "centre": 1,
+                     "soft_profile": 6, "continuum_solve": 3, "dense_run": 1, "report": 1,
+                     "all": 1, "total": 17}, stats
+    out = r.stdout + r.stderr
+    assert "window_soft_k200000.json" in out and "window_soft_k2e+06.json" in out
+    assert "--theta-range 12 15" in out or "rule hard_window" in out
+
+
+@pytest.mark.parametrize("config", ["quick", "tiny"])
+def test_dry_run_other_configs(smk, tmp_path, config):
+    r = _run(smk + _base(config, tmp_path) + ["-n", "--cores", "2"], timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    stats = _job_stats(r.stdout + r.stderr)
+    assert stats.get("soft_window") == 1 and stats.get("report") == 1, stats
+
+
+# -- (b) ---------------------------------------------------------------------------------------
+
+def test_tiny_end_to_end(smk, tmp_path):
+    t0 = time.time()
+    r = _run(smk + _base("tiny", tmp_path) + ["--cores", "2", "--config", "out=study"], timeout=600)
+    log = r.stdout + r.stderr
+    assert r.returncode == 0, log[-5000:]
+    out = tmp_path / "study"
+    html = (out / "report" / "index.html").read_text()
+    for section in ("Steady window in θ", "Two basins", "Steadiness of every input"):
+        assert section in html, section
+    for f in ("window/window_hard.json", "window/window_continuum.json", "window/window_soft_k50000.json",
+              "centre.json", "hard_dense.h5", "continuum/continuum_jr85.json",
+              "profiles/soft_k50000_centre.json"):
+        assert (out / f).is_file(), f
+    import json
+    st = json.loads((out / "profiles" / "soft_k50000_upper.json").read_text())
+    assert st["status"] in ("ok", "none")
+    if st["status"] == "ok":
+        assert Path(tmp_path, st["profile"]).is_file()
+    assert "13 of 13 steps (100%) done" in log or "steps (100%) done" in log
+    print(f"tiny study: {time.time() - t0:.0f} s")
+
+
+# -- (c) ---------------------------------------------------------------------------------------
+
+def _outputs(out: Path) -> dict[str, float]:
+    return {str(p.relative_to(out)): p.stat().st_mtime_ns for p in out.rglob("*")
+            if p.is_file() and "runs" not in p.parts and "logs" not in p.parts}
+
+
+def test_tiny_killed_and_resumed(smk, tmp_path):
+    out = tmp_path / "study"
+    logf = tmp_path / "first.log"
+    cmd = smk + _base("tiny", tmp_path) + ["--cores", "2", "--config", "out=study"]
+    with open(logf, "w") as lf:
+        p = subprocess.Popen(cmd, cwd=ROOT, stdout=lf, stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        deadline = time.time() + 300
+        while time.time() < deadline and p.poll() is None:
+            if re.search(r"^\d+ of \d+ steps", logf.read_text(), re.M):
+                break
+            time.sleep(0.2)
+        assert p.poll() is None, "the workflow ended before it could be killed:\n" + logf.read_text()[-3000:]
+        time.sleep(3)                           # the next steps (YADE runs) are under way
+        done = re.findall(r"Finished jobid: \d+ \(Rule: (\w+)\)", logf.read_text())
+        assert "hard_window" in done, logf.read_text()[-3000:]
+        os.killpg(p.pid, signal.SIGKILL)
+        p.wait(timeout=30)
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
+    for _ in range(50):                          # the whole group (edchute, YADE) is gone
+        if subprocess.run(["pgrep", "-g", str(p.pid)], capture_output=True).returncode != 0:
+            break
+        time.sleep(0.1)
+    assert not (out / "report" / "index.html").exists()
+    before = _outputs(out)
+    finished = {"window/window_hard.json", "window/window_hard.png"}
+    assert finished <= set(before), before
+
+    r = _run(smk + _base("tiny", tmp_path) + ["--unlock"], timeout=120)
+    assert r.returncode == 0, r.stderr
+    r = _run(cmd + ["--rerun-incomplete"], timeout=600)
+    log = r.stdout + r.stderr
+    assert r.returncode == 0, log[-5000:]
+    assert (out / "report" / "index.html").is_file()
+    after = _outputs(out)
+    for f in finished:
+        assert after[f] == before[f], f"{f} was redone"
+    assert "rule hard_window" not in log, "the finished hard window was redone"
+    stats = _job_stats(log)
+    assert "hard_window" not in stats and stats.get("report") == 1, stats
+
+
+# -- (d) ---------------------------------------------------------------------------------------
+
+def _slurm_venv() -> Path:
+    """A venv with snakemake and the SLURM executor plugin (kept between test runs)."""
+    d = Path(os.environ.get("BUMPYCHUTE_SLURM_VENV",
+                            Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
+                            / "bumpychute" / "snakemake-slurm-venv"))
+    py = d / "bin" / "python"
+    probe = [str(py), "-c", "import snakemake, snakemake_executor_plugin_slurm"]
+    if py.exists() and subprocess.run(probe, capture_output=True).returncode == 0:
+        return d
+    shutil.rmtree(d, ignore_errors=True)
+    d.parent.mkdir(parents=True, exist_ok=True)
+    subprocess.run(["/usr/bin/python3", "-m", "venv", str(d)], check=True)
+    inst = subprocess.run([str(py), "-m", "pip", "install", "-q", f"snakemake=={SNAKEMAKE_VERSION}",
+                           f"snakemake-executor-plugin-slurm=={SLURM_PLUGIN_VERSION}"],
+                          capture_output=True, text=True, timeout=600)
+    if inst.returncode != 0:
+        msg = inst.stderr.strip()[-800:]
+        shutil.rmtree(d, ignore_errors=True)
+        if re.search(r"(?i)network|connection|resolve|timed out|No matching distribution", msg):
+            pytest.skip(f"snakemake-executor-plugin-slurm cannot be installed (no network?): {msg}")
+        raise AssertionError(f"installing snakemake-executor-plugin-slurm failed:\n{msg}")
+    return d
+
+
+def test_slurm_profile_parses(tmp_path):
+    venv = _slurm_venv()
+    r = _run([str(venv / "bin" / "python"), "-m", "snakemake"] + _base("default", tmp_path)
+             + ["--profile", str(SLURM_PROFILE), "-n"], timeout=300)
+    log = r.stdout + r.stderr
+    assert r.returncode == 0, log[-5000:]
+    assert _job_stats(log).get("total") == 17, log[-3000:]
+    # the per-k soft runtime estimates and the profile's per-rule resources are applied
+    assert re.search(r"rule soft_window:(?:.|\n)*?runtime=\d{3,}", log), log[-3000:]
+    assert re.search(r"rule report:(?:.|\n)*?mem_mb=8000", log), log[-3000:]

@@ -1,0 +1,35 @@
+# Minutes: 64 spheres (4 layers on a 5 x 5 base), a narrow theta range, one tiny soft k; used by
+# tests/test_workflow.py. Measured on this scene (energetic start, --steady-window 50): 11 deg
+# collapses, 12-13 deg are steady, 13.5 deg runs away, so the window is bracketed on both sides.
+# Soft k = 5e4, not 2e4: at 2e4 chute.py stops the warm-started runs (overlap > 0.05 d with the base).
+out: out/study-tiny
+jobs: 2
+python: ""
+scene_args: "--layers 4 --lx 5 --lz 5"
+holdup: 2.56              # 64 spheres / (5 x 5)
+
+hard:
+  theta_range: [11, 14]
+  step: 1
+  tol: 0.25
+  seeds: 1
+  run_args: "--steady-window 50 --block-length 10 --t-max 400"
+  runtime_min: 5
+
+continuum_window:
+  theta_range: [12, 13]
+  step: 1
+  runtime_min: 5
+
+closures: [jr85, gd99]
+
+soft:
+  k: ["5e4"]
+  run_args: "--steady-window 20 --block-length 4 --t-max 60"
+  tau_estimate: 150
+  tau_per_min: {"5e4": 150}
+  runtime_margin: 2
+
+dense:
+  run_args: "--spin-up-ke 0 --t-start 10 --until-steady --t-max 300 --steady-window 50 --block-length 10"
+  runtime_min: 5

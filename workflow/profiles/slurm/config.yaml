@@ -1,0 +1,63 @@
+# Snakemake profile for a SLURM cluster (snakemake-executor-plugin-slurm):
+#
+#   .venv/bin/pip install snakemake-executor-plugin-slurm
+#   snakemake -s workflow/Snakefile --configfile workflow/config/default.yaml \
+#             --profile workflow/profiles/slurm
+#
+# Each rule becomes one SLURM job; a window step runs `jobs` (config) simulations at once, one
+# thread each, so it asks for that many CPUs (threads -> cpus_per_task). Set your account and
+# partition below if your cluster needs them (or --default-resources slurm_account=...).
+#
+# Runtime estimates (resources.runtime, minutes), measured here, single thread, 972 spheres:
+#   hard (ed_c/edchute): ~2000 tau in ~50 s, i.e. ~1 min per run. The hard window is a scan of
+#     7 angles x 2 seeds plus ~2 bisection steps per edge and seed: ~22 runs, 2 at a time
+#     -> ~15 min; asked for: 60 (hard.runtime_min in the config).
+#   soft (YADE chute.py): ~11 tau/min at k = 2e5, ~4 tau/min at k = 2e6 (k = 2e4 ~35, 2e7 ~1.3,
+#     scaled as 1/sqrt(k)). One soft window step runs 3 warm-started runs (lower edge, centre,
+#     upper edge) 2 at a time, each until steady (--steady-window 100 + 5 blocks of 20, often
+#     longer): its runtime is computed per k by soft_minutes() in the Snakefile from
+#     soft.tau_estimate (500 tau), soft.tau_per_min and soft.runtime_margin (1.5) in the config:
+#     k = 2e5 -> ~137 min, 2e6 -> ~376 min, 2e7 -> ~1154 min. A step cut by the time limit is
+#     redone on the next `snakemake` call, and the window CLI reuses (or --resume-s) its runs.
+#   continuum window: 16 angles x 3 closures, a few s each -> 30; continuum solve, soft
+#     profiles, centre: minutes (10); report: 30; dense run: 1000 tau at most -> 10.
+
+executor: slurm
+jobs: 50                   # SLURM jobs queued or running at once
+latency-wait: 60           # shared file systems: wait for outputs to appear
+rerun-incomplete: true     # a job killed by its time limit is redone
+printshellcmds: true
+retries: 1                 # once more (e.g. after a node failure); the CLIs reuse finished runs
+
+default-resources:
+  # slurm_account: myproject   # unset: the plugin asks sacctmgr for your default account
+  # slurm_partition: compute   # unset: the cluster's default partition
+  mem_mb: 2000             # per job (a window step: all its runs; a hard run needs ~100 MB)
+  runtime: 30
+
+set-threads:
+  centre: 1
+  soft_profile: 1
+  continuum_solve: 1
+  continuum_window: 1
+  dense_run: 1
+  report: 1
+
+set-resources:
+  # hard_window and soft_window take runtime from the config (hard.runtime_min, soft_minutes()).
+  soft_window:
+    mem_mb: 4000           # 2 YADE runs of 972 spheres at once
+  continuum_window:
+    runtime: 30
+  continuum_solve:
+    runtime: 10
+  soft_profile:
+    runtime: 15
+    mem_mb: 8000           # a profile reads all snapshots and contacts of one run
+  dense_run:
+    runtime: 10
+  centre:
+    runtime: 5
+  report:
+    runtime: 30
+    mem_mb: 8000
