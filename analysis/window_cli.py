@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import hashlib
 import math
 import os
 import shlex
@@ -66,6 +67,15 @@ def _say(msg: str) -> None:
     print(f"window: {msg}", file=sys.stderr, flush=True)
 
 
+def runs_dir(output: str, run_args: str) -> str:
+    """Where the run files go: finished ones are reused, so runs made with other --run-args live
+    in their own folder (runs/ without extra options, runs-<hash of the options>/ otherwise)."""
+    if not run_args.strip():
+        return os.path.join(output, "runs")
+    h = hashlib.sha1(" ".join(shlex.split(run_args)).encode()).hexdigest()[:10]
+    return os.path.join(output, f"runs-{h}")
+
+
 def run(args) -> int:
     _check(args)
     os.makedirs(args.output, exist_ok=True)
@@ -73,7 +83,7 @@ def run(args) -> int:
     js = os.path.join(args.output, f"window_{args.model}.json")
     seeds = list(range(1, args.seeds + 1))
     if args.model == "hard":
-        s = Search(HardRunner(os.path.join(args.output, "runs"), extra), args.jobs, _say)
+        s = Search(HardRunner(runs_dir(args.output, args.run_args), extra), args.jobs, _say)
         thetas = grid(*args.theta_range, args.step)
         _say(f"scan of {len(thetas)} angles x {len(seeds)} seeds")
         s.scan(thetas, seeds, args.jobs)
@@ -90,7 +100,7 @@ def run(args) -> int:
         files = {p["theta"]: p["path"] for p in hard["points"] if p["cls"] == "steady" and p["seed"] == 1}
         if not files:
             raise AnalysisError(f"{args.hard}: no steady hard run to warm-start from")
-        runner = SoftRunner(os.path.join(args.output, "runs"), args.k, files, extra)
+        runner = SoftRunner(runs_dir(args.output, args.run_args), args.k, files, extra)
         s = Search(runner, args.jobs, _say)
         s.scan(thetas, seeds[:1], args.jobs)
         res = write_result(js.replace(".json", f"_k{args.k:g}.json"), "soft", f"soft k={args.k:g}",

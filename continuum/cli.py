@@ -29,8 +29,8 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("solve", help="solve the steady fully developed chute", description=(
         "Solve Eqs. 36-38 with a kinetic-theory closure by Newton's method (FiPy finite volumes in "
         "the pressure coordinate) and write a profile file (docs/data-format.md §3, model = "
-        "continuum, /profiles/fine kind = pointwise). Exits non-zero, writing nothing, when no "
-        "converged steady solution is found. " + UNITS))
+        "continuum, /profiles/fine kind = pointwise). Exit status: 0 solved, 2 bad input, 3 no "
+        "converged steady solution found (nothing written in either case). " + UNITS))
     s.add_argument("--theta", type=float, help="inclination theta in degrees, in (0, 90)")
     s.add_argument("--e", type=float, help="particle restitution coefficient, in (0, 1]; default "
                    f"{E_DEFAULT} (as ed_c/edchute), or the file's with --from-profile / --continue-from")
@@ -87,9 +87,13 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def _fail(msg: str) -> int:
+EXIT_BAD_INPUT = 2
+EXIT_NO_SOLUTION = 3   # the input was fine; the closure has no steady solution there
+
+
+def _fail(msg: str, code: int = EXIT_BAD_INPUT) -> int:
     print(f"continuum: error: {msg}", file=sys.stderr)
-    return 2
+    return code
 
 
 def input_error(theta: float | None, e: float | None, holdup: float | None) -> str | None:
@@ -207,7 +211,7 @@ def run_solve(args: argparse.Namespace) -> int:
     try:
         sol = _find_solution(args, problem, source)
     except NoSteadySolution as exc:
-        return _fail(f"theta = {theta} deg, hold-up {holdup}, {args.closure}: {exc}")
+        return _fail(f"theta = {theta} deg, hold-up {holdup}, {args.closure}: {exc}", EXIT_NO_SOLUTION)
     if sol.nu.max() > NU_RANDOM_CLOSE:
         print(f"continuum: warning: max nu = {sol.nu.max():.4f} exceeds random close packing "
               f"({NU_RANDOM_CLOSE}); the closure is used beyond its physical range", file=sys.stderr)

@@ -1,6 +1,8 @@
 """`python -m continuum solve` options (continuum/cli.py): the default restitution coefficient,
 and --theta / --holdup / --e checked before any file is read or solver built."""
 
+from pathlib import Path
+
 import h5py
 import numpy as np
 import pytest
@@ -112,3 +114,15 @@ def test_help_states_the_default_and_the_ranges(capsys):
         main(["solve", "--help"])
     out = " ".join(capsys.readouterr().out.split())
     assert "default 0.9" in out and "(0, 90)" in out
+
+
+def test_no_steady_solution_has_its_own_exit_status(tmp_path):
+    """Exit 3 (not 2, bad input) when the input is fine but the closure finds no steady solution:
+    the predictive wall at 14 deg with the paper's hold-up (measured: none in 10-25 deg)."""
+    import subprocess
+    import sys
+    out = tmp_path / "c.h5"
+    r = subprocess.run([sys.executable, "-m", "continuum", "solve", "--theta", "14", "--holdup", "9.72",
+                        "--base-bc", "johnson-jackson", "-o", str(out)], capture_output=True, text=True,
+                       cwd=str(Path(__file__).resolve().parents[1]))
+    assert r.returncode == 3 and "no dense steady solution" in r.stderr and not out.exists()

@@ -69,3 +69,10 @@ def test_result_file_and_figure(tmp_path):
 def test_bad_window_options(tmp_path, capsys, argv, msg):
     assert main(["window", "-o", str(tmp_path)] + argv) == 2
     assert msg in capsys.readouterr().err
+
+
+def test_runs_with_other_run_args_do_not_reuse_each_others_files(tmp_path):
+    from analysis.window_cli import runs_dir
+    a, b = runs_dir(str(tmp_path), ""), runs_dir(str(tmp_path), "--block-length 40")
+    assert a.endswith("runs") and a != b
+    assert runs_dir(str(tmp_path), " --block-length  40 ") == b
