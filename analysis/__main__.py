@@ -45,6 +45,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="two hard or soft run/profile files at the same θ, one from the dense start "
                     "(spin_up_ke = 0) and one from the energetic start: adds the section 'Two basins' "
                     "(KE/N against t in √(d/g) of both)")
+    rp.add_argument("--browser-check", action="store_true",
+                    help="open the finished report in headless Chromium: check that every figure loads and "
+                    "every local link resolves, and keep REPORT_DIR/screenshot.png of the first screen")
     # gone: Fig. 4 now shows the verdict each run records (docs/data-format.md §4.3)
     rp.add_argument("--steady-tol", default=None, help=argparse.SUPPRESS)
     return p
@@ -92,6 +95,14 @@ def main(argv: list[str] | None = None) -> int:
                                     "is the run's own --steady-tol, recorded as steady_tol)")
             ids = build_report(args.profiles, args.output, (lo, hi), window=args.window, basins=args.basins)
             print(f"report: {os.path.join(args.output, 'index.html')} ({len(ids)} sections)")
+            if args.browser_check:
+                from .report_browser import check_report
+                c = check_report(args.output)
+                print(f"report: Chromium displayed {c.images_loaded} of {c.images_total} figures; "
+                      f"{len(c.broken_links)} broken local link(s); screenshot {c.screenshot or 'not written'}")
+                if c.images_loaded != c.images_total or c.broken_links or not c.screenshot:
+                    raise AnalysisError(f"{args.output}: the report does not display completely in a browser "
+                                        f"(broken: {', '.join(c.broken_links) or 'none'})")
     except (AnalysisError, ProfileFileError) as exc:
         print(f"analysis: error: {exc}", file=sys.stderr)
         return 2

@@ -835,6 +835,14 @@ def distinct_labels(profiles: list[Profile]) -> list[Profile]:
     return profiles
 
 
+# After the page has loaded, the browser writes how many figures it could display into
+# <body data-images-loaded="n/total">, so a headless browser's DOM dump tells whether every figure
+# loads (analysis/report_browser.py, tests/test_report_browser.py).
+IMAGE_CHECK = ("<script>window.addEventListener('load',function(){var im=document.images,n=0;"
+               "for(var i=0;i<im.length;i++){if(im[i].complete&&im[i].naturalWidth>0)n++;}"
+               "document.body.setAttribute('data-images-loaded',n+'/'+im.length);});</script>")
+
+
 def build_report(paths: Sequence[str], out_dir: str, msd_window: tuple[float, float] = (1.0, 5.0),
                  window: Sequence[str] | None = None, basins: Sequence[str] | None = None) -> list[str]:
     """Read the profile files (and the optional `analysis window` JSON results and the two
@@ -897,7 +905,7 @@ def build_report(paths: Sequence[str], out_dir: str, msd_window: tuple[float, fl
                 f"reference: Tripathi &amp; Khakhar, PRE 81, 041307 (2010). Units m = d = g = 1.</p>"
                 f"{steadiness.html()}{runs_table(profiles)}{highlight_marks(extra)}"
                 f"<nav>{' · '.join(f'<a href=#{s.fig_id}>{s.fig_id}</a>' for s in [steadiness] + secs)}</nav>"
-                f"{''.join(s.html() for s in secs)}</body></html>")
+                f"{''.join(s.html() for s in secs)}{IMAGE_CHECK}</body></html>")
         with open(os.path.join(tmp, "index.html"), "w", encoding="utf-8") as f:
             f.write(page)
         os.chmod(tmp, 0o755)

@@ -53,7 +53,7 @@ if $PY -m continuum solve --from-profile "$OUT/hard.h5" --closure jr85 --base-bc
 step "validation report"
 win=(); [ -f out/study/window/window_hard.json ] && win=(--window out/study/window/window_hard.json)
 $PY -m analysis report "$OUT/hard.h5" "$soft_prof" "${cont[@]}" --basins "$OUT/hard_dense.h5" "$OUT/hard.h5" \
-  "${win[@]}" -o "$OUT/report"
+  "${win[@]}" -o "$OUT/report" --browser-check
 
 step "done"
 echo "report: $(realpath "$OUT/report/index.html")"
