@@ -8,7 +8,7 @@ the same rows.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, asdict
+from dataclasses import dataclass
 from typing import Sequence
 
 VERDICTS = ("steady", "stopping", "accelerating", "collapsed", "not_steady")
@@ -134,9 +134,6 @@ def runaway(c: Check, ke_at_switch: float) -> bool:
     """§4.3: an --until-steady search ends as a runaway."""
     return c.verdict == "accelerating" and c.ke.mean > RUNAWAY_FACTOR * ke_at_switch
 
-
-def as_dict(c: Check) -> dict:
-    return asdict(c)
 
 
 def recorded(t: Sequence[float], ke: Sequence[float], vx: Sequence[float],

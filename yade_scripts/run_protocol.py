@@ -3,7 +3,14 @@ the steady-criterion part of the progress line.  Pure; the criterion itself is c
 from __future__ import annotations
 
 import math
+import os
+import sys
 from typing import Optional
+
+_REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+if _REPO not in sys.path:
+    sys.path.insert(0, _REPO)  # the shared contract/ package
+from contract.state import join_protocol  # noqa: E402
 
 
 def _finite(x: float) -> bool:
@@ -36,8 +43,7 @@ def protocol_text(*, k: float, seed: int, theta: float, theta_start: float, spin
         if notes:
             main += " (" + "; ".join(notes) + ")"
         parts.append(main)
-    own = head + ": " + "; ".join(parts)
-    return f"{source} | {own}" if source else own
+    return join_protocol(source, head + ": " + "; ".join(parts))
 
 
 def status_text(switched: bool, check, t_first_check: float) -> str:
