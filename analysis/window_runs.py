@@ -14,6 +14,8 @@ from typing import Sequence
 import h5py
 import numpy as np
 
+from contract.profile_file import read_attrs
+
 from .compare import bulk_range
 from .profiles import surface_height
 from .window import Point, classify
@@ -24,9 +26,8 @@ CHUTE = ROOT / "yade_scripts" / "chute.py"
 
 
 def _attrs(path: str) -> dict:
-    with h5py.File(path, "r", locking=False) as f:
-        return {k: (v.decode() if isinstance(v, bytes) else (v.item() if hasattr(v, "item") else v))
-                for k, v in f.attrs.items()}
+    with h5py.File(path, "r", locking=False) as f:   # no lock: the file may still be running
+        return read_attrs(f)
 
 
 def bulk_nu(path: str) -> float:
