@@ -17,7 +17,10 @@ import subprocess
 import sys
 import time
 
-HERE = os.path.dirname(os.path.abspath(sys.argv[0] if sys.argv and sys.argv[0] else __file__))
+# YADE exec's the script in its own __main__ (whose __file__ is YADE's); imported (the tests),
+# it is a module like any other
+_SCRIPT = sys.argv[0] if __name__ == "__main__" and sys.argv and sys.argv[0] else __file__
+HERE = os.path.dirname(os.path.abspath(_SCRIPT))
 REPO = os.path.dirname(HERE)
 for _p in (REPO, HERE):  # the shared contract/ package, then this directory first
     if _p not in sys.path:
@@ -28,6 +31,7 @@ import math  # noqa: E402
 import numpy as np  # noqa: E402
 from contract import state as cstate  # noqa: E402
 from contract import steady  # noqa: E402
+from contract.profile_file import ProfileFileError, check_version  # noqa: E402
 
 import contact_law  # noqa: E402
 import health  # noqa: E402
@@ -462,36 +466,90 @@ class Chute:
 
 
 def options_from_file(ns):
-    """--resume: physics and protocol come from the run file, not the command line."""
+    """--resume: physics and protocol come from the run file, not the command line; exit 2 if
+    the file is not a soft run file of chute.py or has no checkpoint to resume from."""
     if run_file.restore_if_unreadable(ns.out):
         sys.stderr.write(f"{run_options.PROG}: {ns.out} was unreadable; restored the copy kept by the last "
                          f"checkpoint ({run_file.copy_path(ns.out)})\n")
     try:
         attrs = run_file.read_attrs(ns.out)
     except OSError as ex:
-        run_options.fail(f"--resume: cannot read {ns.out}: {ex}")
+        run_options.fail(f"--resume: cannot read {ns.out} as HDF5 ({_one_line(ex)})")
     if attrs.get("model") != "soft":
         run_options.fail(f"--resume: {ns.out} is not a soft run file")
+    bad_version = version_problem(attrs, ns.out)
+    if bad_version:
+        run_options.fail(f"--resume: {bad_version}")
     for opt, attr in ATTR_OF_OPTION.items():
         if attr not in attrs:
             run_options.fail(f"--resume: {ns.out} lacks attribute {attr}")
-        setattr(ns, opt, type(getattr(ns, opt))(attrs[attr]))
+        try:
+            setattr(ns, opt, type(getattr(ns, opt))(attrs[attr]))
+        except (TypeError, ValueError) as ex:  # e.g. a string where a number belongs
+            run_options.fail(f"--resume: {ns.out}: attribute {attr} = {attrs[attr]!r} is not a "
+                             f"{type(getattr(ns, opt)).__name__} ({_one_line(ex)})")
     if ns.until_steady:  # the window is protocol state (from the checkpoint), not an option
         ns.t_avg_start = ns.t_end = NAN
     ns.complete_already = bool(attrs.get("complete", False))
+    if not ns.complete_already and not os.path.isfile(checkpoint_path(ns.out)):
+        run_options.fail(f"--resume: no checkpoint {checkpoint_path(ns.out)}")
     return ns
+
+
+def _one_line(ex: BaseException) -> str:
+    return " ".join(str(ex).split()) or type(ex).__name__
+
+
+def version_problem(attrs: dict, path: str) -> str:
+    """'' if the root attributes carry the supported schema_version, else what is wrong."""
+    try:
+        check_version(attrs, path)
+    except ProfileFileError as ex:
+        return str(ex)
+    except (TypeError, ValueError):
+        return f"{path}: schema_version {attrs['schema_version']!r} is not an integer"
+    return ""
 
 
 def read_init(ns, n_flow: int, y_max: float):
     """--init FILE: its /final_state, checked against this run's scene (exit 2 otherwise)."""
     try:
+        bad_version = version_problem(run_file.read_attrs(ns.init), ns.init)
+        kind = run_file.kind_of(ns.init, "final_state")
+    except OSError as ex:
+        run_options.fail(f"--init: {ns.init}: cannot be read as HDF5 ({_one_line(ex)})")
+    if bad_version:
+        run_options.fail(f"--init: {bad_version}")
+    if kind != "group":
+        run_options.fail(f"--init: {ns.init}: no /final_state group (pos, vel) to start from"
+                         + (" (it is a dataset)" if kind else ""))
+    try:
         s = cstate.read_state(ns.init, "final_state")
         cstate.check_fits(s, ns.lx, ns.lz, n_flow, ns.init)
     except cstate.StateError as ex:
         run_options.fail(f"--init: {ex}")
+    except (KeyError, TypeError, ValueError) as ex:  # a foreign layout: /final_state of other types
+        run_options.fail(f"--init: {ns.init}: /final_state is not a usable state "
+                         f"({type(ex).__name__}: {_one_line(ex)[:80]})")
     if np.any(s.pos[:, 1] > y_max) or np.any(s.pos[:, 1] < 0.0):
         run_options.fail(f"--init: {ns.init}: a sphere of its state lies outside 0 <= y <= {y_max:g}")
     return s
+
+
+def prepare(argv):
+    """Everything that can reject the input, before YADE builds anything or a file is written:
+    the options (run_options.parse), --resume's run file and checkpoint, --init's state.  Bad
+    input exits 2 with one line on stderr (run_options.fail).  Returns (ns, init_state or None)."""
+    try:
+        ns = run_options.parse(argv)
+    except run_options.OptionError as ex:
+        run_options.fail(str(ex))
+    if ns.resume:
+        return options_from_file(ns), None
+    if not ns.init:
+        return ns, None
+    n_flow = scene.flow_positions(ns.lx, ns.lz, ns.layers).shape[0]
+    return ns, read_init(ns, n_flow, scene.top_limit(scene.cell_height(ns.layers)))
 
 
 def argv_with_table(argv):
@@ -511,31 +569,23 @@ def argv_with_table(argv):
 def main(argv) -> int:
     from yade.wrapper import Omega
     O = Omega()
-    try:
-        ns = run_options.parse(argv_with_table(argv))
-    except run_options.OptionError as ex:
-        run_options.fail(str(ex))
+    ns, init_state = prepare(argv_with_table(argv))
     if ns.resume:
-        ns = options_from_file(ns)
         if ns.complete_already:
             sys.stderr.write(f"{run_options.PROG}: {ns.out} is already complete; nothing to resume\n")
             return 0
         ch = Chute(O, ns, ns.out)
         ch.resume()
     else:
-        init_state = None
-        if ns.init:
-            n_flow = scene.flow_positions(ns.lx, ns.lz, ns.layers).shape[0]
-            init_state = read_init(ns, n_flow, scene.top_limit(scene.cell_height(ns.layers)))
         ch = Chute(O, ns, ns.out, init_state)
         ch.build()
         try:
             run_file.create(ns.out, ch.attrs(), ch.base_pos, ch.n_flow)
             run_file.write_state(ns.out, "initial_state", ch.state())
         except OSError as ex:
-            if os.path.exists(ns.out):
+            if os.path.isfile(ns.out):
                 os.remove(ns.out)
-            run_options.fail(f"cannot write --out {ns.out}: {ex}")
+            run_options.fail(f"cannot write --out {ns.out}: {_one_line(ex)}")
         ch.checkpoint()
     return ch.run()
 

@@ -178,6 +178,13 @@ def remove_copy(path: str) -> None:
         os.remove(copy_path(path))
 
 
+def kind_of(path: str, name: str) -> str:
+    """'group', 'dataset' or '' (absent or another kind of object): what /name of the file is."""
+    with _open(path, "r") as f:
+        obj = f.get(name)
+        return "group" if isinstance(obj, h5py.Group) else "dataset" if isinstance(obj, h5py.Dataset) else ""
+
+
 def read_attrs(path: str) -> dict[str, object]:
     with _open(path, "r") as f:
         return {k: (v.item() if isinstance(v, np.generic) else v) for k, v in f.attrs.items()}

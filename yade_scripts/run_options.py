@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 import sys
 from typing import Mapping, Sequence
 
@@ -31,6 +32,8 @@ DEFAULT_T_END = 600.0
 DEFAULT_T_MAX = 3000.0
 DEFAULT_BLOCK_LENGTH = 100.0
 FLAG_OPTIONS = ("overwrite", "resume", "until_steady")
+# beyond this the lattice alone takes gigabytes and a run never ends (the paper's chute: 972)
+MAX_FLOWING_SPHERES = 10**6
 
 
 class OptionError(ValueError):
@@ -79,7 +82,16 @@ class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescrip
         return action.help if action.default is None else super()._get_help_string(action)
 
 
+# argparse takes only -5 and -.5 style words for negative numbers; without this `--t-start -1e-3`
+# or `--theta -inf` would be "expected one argument" instead of a message about the value
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.I)
+
+
 class _OneLineParser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
+
     def error(self, message: str) -> None:  # argparse's default prints the usage too
         raise OptionError(message)
 
@@ -159,6 +171,10 @@ def _finite(name: str, v: float) -> None:
 def _resolve_protocol(ns: argparse.Namespace) -> None:
     """Section 4: --init excludes the spin-up options, --until-steady the fixed window; fill in
     the defaults of the options left out (their argparse default is None)."""
+    if ns.init is not None and not ns.init.strip():
+        raise OptionError("--init needs a file name, got ''")
+    if ns.init is not None and ns.resume:
+        raise OptionError("--resume excludes --init (the run file records how its run started)")
     ns.init = ns.init or ""
     if ns.init:
         given = [o for o in ("spin_up_ke", "t_start", "theta_start") if getattr(ns, o) is not None]
@@ -204,6 +220,8 @@ def validate(ns: argparse.Namespace) -> argparse.Namespace:
         _finite(name.replace("_", "-"), getattr(ns, name))
     if ns.out is None:
         raise OptionError("--out FILE is required")
+    if not ns.out.strip():
+        raise OptionError("--out needs a file name, got ''")
     if ns.k <= 0:
         raise OptionError(f"--k must be > 0, got {ns.k}")
     if not 0.0 < ns.e <= 1.0:
@@ -218,6 +236,11 @@ def validate(ns: argparse.Namespace) -> argparse.Namespace:
         raise OptionError(f"--layers must be >= 1, got {ns.layers}")
     if ns.lx < 3 or ns.lz < 3:
         raise OptionError(f"--lx and --lz must be >= 3, got {ns.lx}, {ns.lz}")
+    if ns.lx * ns.lz * ns.layers > MAX_FLOWING_SPHERES:
+        raise OptionError(f"--lx {ns.lx} x --lz {ns.lz} x --layers {ns.layers} is more than "
+                          f"{MAX_FLOWING_SPHERES:.0e} flowing spheres")
+    if ns.seed < 0:
+        raise OptionError(f"--seed must be >= 0 (numpy PCG64), got {ns.seed}")
     if ns.spin_up_ke < 0:
         raise OptionError(f"--spin-up-ke must be >= 0, got {ns.spin_up_ke}")
     if ns.until_steady:
@@ -243,14 +266,20 @@ def validate(ns: argparse.Namespace) -> argparse.Namespace:
                           f"rows of --dt-series {ns.dt_series}, too few for the steady criterion")
     if ns.resume and ns.overwrite:
         raise OptionError("--resume and --overwrite exclude each other")
+    if os.path.isdir(ns.out):
+        raise OptionError(f"--out {ns.out} is a directory, not a run file")
     if ns.resume:
         if not os.path.isfile(ns.out):
             raise OptionError(f"--resume: no run file {ns.out}")
     elif os.path.exists(ns.out) and not ns.overwrite:
         raise OptionError(f"{ns.out} exists (use --overwrite to replace it or --resume to continue it)")
+    if ns.init and os.path.isdir(ns.init):
+        raise OptionError(f"--init {ns.init} is a directory, not a run or profile file")
     if ns.init and not ns.resume and not os.path.isfile(ns.init):
         raise OptionError(f"--init: no file {ns.init}")
     parent = os.path.dirname(os.path.abspath(ns.out))
+    if os.path.exists(parent) and not os.path.isdir(parent):
+        raise OptionError(f"cannot write --out {ns.out}: {parent} is a file, not a directory")
     if not os.path.isdir(parent):
         raise OptionError(f"cannot write --out {ns.out}: directory {parent} does not exist")
     if not os.access(parent, os.W_OK):
@@ -282,6 +311,7 @@ def parse(argv: Sequence[str]) -> argparse.Namespace:
 
 def fail(message: str, code: int = 2) -> None:
     """One clear line on stderr and a non-zero exit."""
+    message = " ".join(str(message).split())  # an embedded library message may hold newlines
     sys.stderr.write(f"{PROG}: error: {message}\n")
     sys.stderr.flush()
     raise SystemExit(code)
