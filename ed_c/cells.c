@@ -66,21 +66,26 @@ static inline int cell_of(const Sim *S, const int32_t *U)
     int cz = imod(U[2], S->nc[2]);
     return (cx * S->nc[1] + cy) * S->nc[2] + cz;
 }
-void cell_insert(Sim *S, int i)
+int cell_insert(Sim *S, int i)
 {
     int c = cell_of(S, S->U + 3*i);
     if (!S->nl_on) {
-        int s = S->cn[c]++;
-        if (s == S->cap) {     /* impossible without overlaps beyond 1e-9 (see cell_capacity) */
-            fprintf(stderr, "edchute: error: cell %d holds more than %d spheres\n", c, S->cap);
-            exit(EXIT_FAILURE_RUN);
+        if (S->cn[c] == S->cap) {
+            /* the chute's top row is unbounded in y, so a fast dilute flow can stack any number
+             * of spheres in one of its columns: the caller grows the grid (sim_grow_rows) */
+            if (!S->per[1] && S->U[3*i+1] == S->nc[1] - 1) return -1;
+            /* elsewhere impossible without overlaps beyond 1e-9 (see cell_capacity) */
+            if (!S->fail[0]) snprintf(S->fail, sizeof S->fail, "cell %d holds more than %d spheres at t=%.9g (overlapping spheres)", c, S->cap, S->t);
+            return -2;
         }
+        int s = S->cn[c]++;
         S->cm[(size_t)S->cap * c + s] = i; S->slot[i] = s; S->cell[i] = c;
-        return;
+        return 0;
     }
     S->cell[i] = c; S->prev[i] = -1; S->next[i] = S->head[c];
     if (S->head[c] >= 0) S->prev[S->head[c]] = i;
     S->head[c] = i;
+    return 0;
 }
 void cell_remove(Sim *S, int i)
 {
@@ -343,8 +348,8 @@ static void nl_add(Sim *S, int i, int k, int n0, int n1, int n2)
 {
     int m = S->nl_n[i];
     if (m == ED_NLMAX) {     /* impossible without overlaps (see ED_NLMAX) */
-        fprintf(stderr, "edchute: error: neighbour list of particle %d overflows\n", i);
-        exit(EXIT_FAILURE_RUN);
+        if (!S->fail[0]) snprintf(S->fail, sizeof S->fail, "neighbour list of particle %d overflows at t=%.9g (overlapping spheres)", i, S->t);
+        return;
     }
     int32_t *e = nl_at(S, i) + 4 * m;
     e[0] = k; e[1] = n0; e[2] = n1; e[3] = n2;
@@ -413,7 +418,7 @@ void nl_move(Sim *S, int i)
     }
     nl_setc(S, i);
     cell_remove(S, i);
-    cell_insert(S, i);
+    (void)cell_insert(S, i);     /* list mode: linked cells, never full */
     nl_scan(S, i, 1);
 }
 /* time i leaves the ball of radius delta/2 around xb (no gravity in the box) */

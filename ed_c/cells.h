@@ -14,7 +14,9 @@ double base_event_time(const Sim *S, int i, double bx, double bz, double T);
 void build_nbr(Sim *S);                  /* the 27 neighbour cells of every cell, with wraps */
 void cell_coord_init(Sim *S, int i);     /* U and img of i from its position at S->t */
 int  cell_capacity(const double w[3]);  /* slots per cell (cell-exit mode) */
-void cell_insert(Sim *S, int i);
+/* 0; -1 if i's cell is a full cell of the chute's unbounded top row (grow the grid); -2 if any
+ * other cell is full (overlaps: S->fail is set) */
+int  cell_insert(Sim *S, int i);
 void cell_remove(Sim *S, int i);
 void compute_cross(Sim *S, int i);       /* tcross, caxis, cdir of i (box lists: nl_leave) */
 

@@ -26,11 +26,10 @@ static inline void sym6(const double a[3], const double b[3], double s[6])
 {
     s[0] = a[0]*b[0]; s[1] = a[1]*b[1]; s[2] = a[2]*b[2]; s[3] = a[0]*b[1]; s[4] = a[0]*b[2]; s[5] = a[1]*b[2];
 }
-static void fail_nonfinite(const Sim *S, int i, double t)
+/* the velocities are left as they were, so the file written at the stop holds no NaN */
+static void fail_nonfinite(Sim *S, int i, double t)
 {
-    (void)S;
-    fprintf(stderr, "edchute: error: non-finite velocity of particle %d at t=%.9g\n", i, t);
-    exit(EXIT_FAILURE_RUN);
+    if (!S->fail[0]) snprintf(S->fail, sizeof S->fail, "non-finite velocity of particle %d at t=%.9g", i, t);
 }
 
 /* ---------------- collision rules ---------------- */
@@ -59,10 +58,11 @@ void collide_pair(Sim *S, int i, int j, double t)
     for (int a = 0; a < 3; a++) dp[a] = dpm * n[a];
     double dp2 = dot3(dp, dp);
     double dKi = dot3(vi, dp) + 0.5 * dp2, dKj = -dot3(vj, dp) + 0.5 * dp2;
-    for (int a = 0; a < 3; a++) { vi[a] += dp[a]; vj[a] -= dp[a]; }
+    double wi[3], wj[3];
+    for (int a = 0; a < 3; a++) { wi[a] = vi[a] + dp[a]; wj[a] = vj[a] - dp[a]; }
+    if (!isfinite(wi[0] + wi[1] + wi[2] + wj[0] + wj[1] + wj[2])) { fail_nonfinite(S, i, t); return; }
+    for (int a = 0; a < 3; a++) { vi[a] = wi[a]; vj[a] = wj[a]; }
     pk_sync(S, i); pk_sync(S, j);
-    if (!isfinite(vi[0] + vi[1] + vi[2])) fail_nonfinite(S, i, t);
-    if (!isfinite(vj[0] + vj[1] + vj[2])) fail_nonfinite(S, j, t);
     S->n_coll++; S->n_pair++; S->n_coll_interval++;
     if (elastic) { S->n_tc++; S->n_tc_interval++; }
     S->tlast[i] = t; S->tlast[j] = t;
@@ -99,9 +99,11 @@ void collide_base(Sim *S, int i, int b, double t)
     double dpm = -(1.0 + ee) * vn, dp[3];                      /* Eq. 1 */
     for (int a = 0; a < 3; a++) dp[a] = dpm * n[a];
     double dKi = dot3(vi, dp) + 0.5 * dot3(dp, dp);
-    for (int a = 0; a < 3; a++) vi[a] += dp[a];
+    double wi[3];
+    for (int a = 0; a < 3; a++) wi[a] = vi[a] + dp[a];
+    if (!isfinite(wi[0] + wi[1] + wi[2])) { fail_nonfinite(S, i, t); return; }
+    for (int a = 0; a < 3; a++) vi[a] = wi[a];
     pk_sync(S, i);
-    if (!isfinite(vi[0] + vi[1] + vi[2])) fail_nonfinite(S, i, t);
     S->n_coll++; S->n_base++; S->n_coll_interval++;
     if (elastic) { S->n_tc++; S->n_tc_interval++; }
     S->tlast[i] = t;

@@ -28,6 +28,10 @@
                               at most (3 + 4 delta)^3 = 157.5 for delta 0.6 */
 #endif
 
+#ifndef ED_MAX_CELLS
+#define ED_MAX_CELLS (1 << 20)  /* chute: largest cell grid (about 240 bytes a cell) the top row may grow to */
+#endif
+
 enum { GEO_CHUTE = 0, GEO_BOX = 1 };
 enum { TC_PARTICLE = 0, TC_PAIR = 1 };
 enum { EXIT_OK = 0, EXIT_BADINPUT = 2, EXIT_COLLAPSE = 3, EXIT_FAILURE_RUN = 4, EXIT_SIGNAL = 5 };

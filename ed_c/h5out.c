@@ -334,6 +334,7 @@ static int write_attrs(hid_t f, Run *R)
         | attr_i(f, "n_tc_ring_overflow", (int64_t)S->n_ring_overflow)
         | attr_d(f, "max_overlap", S->max_overlap) | attr_d(f, "max_contact_gap", S->max_gap) | attr_d(f, "t_reached", S->t)
         | attr_d(f, "wall_seconds", R->wall_used);
+    if (P->geometry == GEO_CHUTE) rc |= attr_i(f, "cell_rows", S->nc[1]);
     if (S->M.n_seen > 0) rc |= attr_d(f, "fraction_above_y_top", (double)S->M.n_above / S->M.n_seen);
     if (P->geometry == GEO_BOX) {
         rc |= attr_i(f, "n", S->N) | attr_d(f, "nu", P->nu) | attr_d(f, "box_side", S->L[0]);
@@ -459,6 +460,20 @@ int h5_is_complete(const char *path)
     return c != 0;
 }
 
+/* 1 if path is an HDF5 run file stopped early (complete false, stop_reason set; its reason into
+ * why), 0 otherwise */
+int h5_stopped_early(const char *path, char *why, size_t n)
+{
+    h5_quiet();
+    why[0] = 0;
+    if (h5_is_complete(path)) return 0;
+    hid_t f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (f < 0) return 0;
+    int r = read_str_attr(f, "stop_reason", why, n) == 0 && why[0];
+    H5Fclose(f);
+    return r;
+}
+
 /* ---------------- checkpoint ---------------- */
 #define CK_MAGIC "EDCKPT04"
 typedef struct { FILE *f; uint64_t h; int rd, bad; } Ck;
@@ -551,13 +566,22 @@ int ckpt_read(Run *R, Params *P, int full, char *err, size_t errlen)
         return 0;
     }
     Params Pc;
-    int N0 = R->S.N, nc0 = R->S.ncell;
+    Sim *S = &R->S;
+    int N0 = S->N, nc0 = S->ncell;
     ck_body(&c, R, &Pc);
     uint64_t h = c.h, hf = 0;
     if (fread(&hf, sizeof hf, 1, c.f) != 1) c.bad = 1;
     fclose(c.f);
-    if (c.bad || h != hf || R->S.N != N0 || R->S.ncell != nc0) {
+    int ncell = S->ncell, layer = S->nc[0] * S->nc[2];
+    S->ncell = nc0;
+    /* the chute's grid may have grown in y during the run (sim.c, grow_grid) */
+    int grown = S->geo == GEO_CHUTE && ncell > nc0 && ncell % layer == 0;
+    if (c.bad || h != hf || S->N != N0 || (ncell != nc0 && !grown)) {
         snprintf(err, errlen, "checkpoint %s is corrupt or does not match", R->ckpt_path);
+        return -1;
+    }
+    if (grown && sim_resize_rows(S, ncell / layer)) {
+        snprintf(err, errlen, "checkpoint %s: %s", R->ckpt_path, S->fail);
         return -1;
     }
     return 0;

@@ -94,9 +94,10 @@ static const char *HELP =
 "  --help                  this text\n"
 "Every run evaluates the steady criterion after the spin-up and records its verdict (steady,\n"
 "stopping, accelerating, collapsed, not_steady) in the file.\n"
-"Exit status: 0 done, 2 bad input, 3 inelastic collapse, a frozen flow or (until-steady) a\n"
-"runaway above twice the KE at the switch (file valid, complete = 0),\n"
-"4 run failure, 5 stopped by a signal (file valid up to the last checkpoint).\n";
+"Exit status: 0 done, 2 bad input, 3 inelastic collapse, a frozen flow (until-steady) or a\n"
+"runaway (accelerating above twice the KE at the switch; fixed window too) (file valid,\n"
+"complete = 0, no checkpoint left), 4 run failure (a failed health check: file valid, one line\n"
+"on stderr), 5 stopped by a signal (file valid up to the last checkpoint; --resume continues).\n";
 
 enum { O_OUT = 1, O_OVERWRITE, O_THETA, O_THETA_START, O_T_START, O_E, O_LAYERS, O_LX, O_LZ, O_SEED,
        O_T_AVG, O_T_END, O_DT_SERIES, O_DT_SAMPLE, O_NBLOCKS, O_YTOP, O_TC, O_TC_MODE, O_GEOM, O_N,
@@ -224,8 +225,17 @@ static void stop_run(Run *R, int code, double wall0, const char *fmt, ...)
     update_blocks_done(R);
     R->complete = 0;
     flush_or_die(R);
+    /* the run is a deterministic function of its options, so a resume would only reach the same
+     * stop again: the checkpoint goes (a signal or an I/O failure keeps it) */
+    unlink(R->ckpt_path);
     fprintf(stderr, "edchute: stopped: %s (file %s is valid, complete = 0)\n", R->stop_reason, R->S.P.out);
     exit(code);
+}
+
+/* a health check of the dynamics failed (S->fail): stop with a valid file */
+static void check_health(Run *R, double wall0)
+{
+    if (R->S.fail[0]) stop_run(R, EXIT_FAILURE_RUN, wall0, "%s", R->S.fail);
 }
 
 /* ---------------- protocol (docs/data-format.md section 4) ---------------- */
@@ -291,11 +301,14 @@ static void steady_step(Run *R, double wall0, double t, double ke, double vx)
 {
     int r = steady_row(&R->st, t, ke, vx);
     if (r < 0) die(EXIT_FAILURE_RUN, "out of memory (steady criterion series)");
-    if (r == 0 || !R->S.P.until_steady || R->window_open) return;
+    const int until = R->S.P.until_steady;
+    if (r == 0 || (until && R->window_open)) return;
     const SteadyCheck *c = &R->st.last;
-    if (c->verdict == V_STEADY) open_window(R, t);
-    else if (c->verdict == V_COLLAPSED)
+    if (until && c->verdict == V_STEADY) open_window(R, t);
+    else if (until && c->verdict == V_COLLAPSED)
         stop_run(R, EXIT_COLLAPSE, wall0, "the flow came to rest at t=%.6g: KE/N %.3g below %g (steady criterion)", t, c->ke.mean + c->ke.drift / 2.0, STEADY_KE_FLOOR);
+    /* a runaway stops fixed-window runs too: left alone the flow keeps accelerating until its
+     * spheres fly hundreds of d above the base, and no window of it is a steady state */
     else if (c->verdict == V_ACCELERATING && c->ke.mean > STEADY_RUNAWAY * R->ke_at_switch)
         stop_run(R, EXIT_COLLAPSE, wall0, "runaway at t=%.6g: accelerating (KE drift %+.1f%% per half window) with <KE/N> = %.4g above %g x %.4g at the switch", t,
                  100.0 * c->ke.drift / c->ke.mean, c->ke.mean, STEADY_RUNAWAY, R->ke_at_switch);
@@ -340,6 +353,7 @@ static void warm_start(Run *R)
     sim_set_gravity(S, S->P.theta);
     S->switched = 1;
     sim_set_state(S, st.pos, st.vel);
+    if (S->fail[0]) die(EXIT_BADINPUT, "--init %s: %s", S->P.init, S->fail);
     R->t_switch = 0.0;
     R->ke_at_switch = kinetic_energy(S, 0.0, NULL, NULL);
     R->st.t_switch = 0.0;
@@ -457,6 +471,11 @@ int main(int argc, char **argv)
             if (!P.quiet) fprintf(stderr, "edchute: %s is already complete; nothing to resume\n", P.out);
             return 0;
         }
+        char why[600];
+        if (access(R.ckpt_path, F_OK) != 0 && h5_stopped_early(P.out, why, sizeof why)) {
+            if (!P.quiet) fprintf(stderr, "edchute: %s ended early (%s); nothing to resume\n", P.out, why);
+            return 0;
+        }
         if (ckpt_read(&R, &Pc, 0, err, sizeof err)) die(EXIT_BADINPUT, "%s", err);
 #define SAME(flag, field, name) if (given[flag] && memcmp(&P.field, &Pc.field, sizeof P.field)) die(EXIT_BADINPUT, "--%s differs from the checkpoint being resumed", name)
         SAME(O_THETA, theta, "theta"); SAME(O_THETA_START, theta_start, "theta-start"); SAME(O_T_START, t_start, "t-start");
@@ -482,6 +501,7 @@ int main(int argc, char **argv)
     }
     Sim *S = &R.S;
     if (sim_init(S, &P, err, sizeof err)) die(EXIT_BADINPUT, "%s", err);
+    if (S->fail[0]) die(EXIT_BADINPUT, "%s", S->fail);
     git_commit(R.git, sizeof R.git);
     R.t_stop = P.until_steady ? P.t_max : P.t_end;
     R.n_series = (int64_t)floor(R.t_stop / P.dt_series + 1e-9) + 1;
@@ -501,6 +521,7 @@ int main(int argc, char **argv)
     if (P.resume) {
         if (ckpt_read(&R, &P, 1, err, sizeof err)) die(EXIT_BADINPUT, "%s", err);
         sim_rebuild(S);
+        if (S->fail[0]) die(EXIT_FAILURE_RUN, "%s", S->fail);
         if (h5_truncate(&R, err, sizeof err)) die(EXIT_BADINPUT, "%s", err);
         if (!P.quiet) fprintf(stderr, "edchute: resuming %s at t=%.6g\n", P.out, S->t);
     } else {
@@ -537,6 +558,7 @@ int main(int argc, char **argv)
         for (;;) {
             double tprev = S->t;
             if (!sim_step(S, tg)) break;
+            if (S->fail[0]) check_health(&R, wall0);
             if (S->t - tprev < 1e-14) {
                 if (++streak > 100000 && (R.final_verdict = V_COLLAPSED))
                     stop_run(&R, EXIT_COLLAPSE, wall0, "inelastic collapse at t=%.12g: %lld consecutive events less than 1e-14 apart", S->t, (long long)streak);
@@ -577,6 +599,7 @@ int main(int argc, char **argv)
         }
         /* S->t == tg: global events in a fixed order */
         if (S->geo == GEO_CHUTE && !S->switched && P.t_start == tg) end_spin_up(&R, tg, kinetic_energy(S, tg, NULL, NULL));
+        check_health(&R, wall0);
         if (sampling && R.k_sample < K && sample_time(&R, R.k_sample) == tg) {
             if (R.k_sample == 0) { R.win_wall = R.wall_used + (wall_now() - wall0); R.win_events = (int64_t)S->n_events; R.win_coll = (int64_t)S->n_coll; }
             S->measure = 1;
@@ -611,6 +634,7 @@ int main(int argc, char **argv)
         if (ckpt_time(&R, R.k_ckpt) == tg) {
             R.k_ckpt++;
             sim_rebuild(S);
+            check_health(&R, wall0);
             double now = wall_now();
             R.wall_used += now - wall0; wall0 = now;
             flush_or_die(&R);

@@ -48,6 +48,7 @@ int h5_create(Run *R, char *err, size_t errlen);
 int h5_flush(Run *R, char *err, size_t errlen);
 int h5_truncate(Run *R, char *err, size_t errlen);
 int h5_is_complete(const char *path);
+int h5_stopped_early(const char *path, char *why, size_t n);
 int ckpt_write(Run *R, char *err, size_t errlen);
 int ckpt_read(Run *R, Params *P, int full, char *err, size_t errlen);
 #endif

@@ -50,6 +50,8 @@ void sim_advance(Sim *S, int i, double t)
 /* ---------------- stepping ---------------- */
 double sim_next_time(const Sim *S) { return S->hn > 0 ? S->hkey[0] : ED_INF; }
 
+static void grow_grid(Sim *S);
+
 static void after_collision(Sim *S, int i, int j)
 {
     const EvList oi = S->ev[i];
@@ -89,8 +91,10 @@ int sim_step(Sim *S, double tlimit)
         cell_remove(S, i);
         S->U[3*i+a] += d;
         if (S->per[a]) S->img[3*i+a] = fdiv(S->U[3*i+a], S->nc[a]);
-        cell_insert(S, i);
         S->n_cross++;
+        int full = cell_insert(S, i);
+        if (full == -1) { grow_grid(S); sim_rebuild(S); }     /* i is inserted by the rebuild */
+        if (full) return 1;
         compute_cross(S, i);
         scan_layer(S, i, a, d);
         if (S->geo == GEO_CHUTE && S->U[3*i+1] <= 1) base_scan(S, i);
@@ -116,6 +120,51 @@ int sim_step(Sim *S, double tlimit)
         if (S->after_event) S->after_event(S, 2, i, -1 - p, S->after_event_ctx);
     }
     return 1;
+}
+
+int sim_resize_rows(Sim *S, int rows)
+{
+    size_t ncell = (size_t)S->nc[0] * (size_t)rows * (size_t)S->nc[2];
+    if (rows <= 0 || ncell > ED_MAX_CELLS) {
+        snprintf(S->fail, sizeof S->fail, "the flow left the cell grid at t=%.6g: a grid of %d rows in y (up to y=%d) would exceed %d cells", S->t, rows, rows, ED_MAX_CELLS);
+        return -1;
+    }
+    int32_t *head = realloc(S->head, ncell * sizeof *head);
+    if (head) S->head = head;
+    int32_t *cn = realloc(S->cn, ncell * sizeof *cn);
+    if (cn) S->cn = cn;
+    int32_t *cm = realloc(S->cm, ncell * (size_t)S->cap * sizeof *cm);
+    if (cm) S->cm = cm;
+    int32_t *nbr = realloc(S->nbr, 27 * ncell * sizeof *nbr);
+    if (nbr) S->nbr = nbr;
+    int8_t *nbw = realloc(S->nbw, 81 * ncell * sizeof *nbw);
+    if (nbw) S->nbw = nbw;
+    if (!head || !cn || !cm || !nbr || !nbw) {
+        snprintf(S->fail, sizeof S->fail, "out of memory for a cell grid of %d rows at t=%.6g", rows, S->t);
+        return -1;
+    }
+    S->nc[1] = rows;
+    S->ncell = (int)ncell;
+    build_nbr(S);
+    return 0;
+}
+
+/* The chute's top row is unbounded in y (a sphere on any flight upwards stays in it), so in a
+ * fast dilute flow one of its columns can hold more spheres than a cell has slots: double the
+ * rows, and give the spheres of the old top row their row from their position now.  Called only
+ * when a top-row cell is full, so runs that never fill one are unchanged. */
+static void grow_grid(Sim *S)
+{
+    int old = S->nc[1];
+    if (sim_resize_rows(S, 2 * old)) return;
+    S->n_regrid++;
+    for (int i = 0; i < S->N; i++) {
+        if (S->U[3*i+1] < old - 1) continue;
+        double p[3];
+        sim_pos(S, i, S->t, p);
+        double u = floor(p[1]);
+        S->U[3*i+1] = u < old - 1 ? old - 1 : (u > S->nc[1] - 1 ? S->nc[1] - 1 : (int)u);
+    }
 }
 
 void sim_rebuild(Sim *S)
@@ -154,8 +203,16 @@ void sim_rebuild(Sim *S)
             }
     }
     for (int i = 0; i < S->N; i++) pk_sync(S, i);
-    for (int c = 0; c < S->ncell; c++) { S->head[c] = -1; S->cn[c] = 0; }
-    for (int i = S->N - 1; i >= 0; i--) cell_insert(S, i);
+    for (;;) {
+        int full = 0;
+        for (int c = 0; c < S->ncell; c++) { S->head[c] = -1; S->cn[c] = 0; }
+        for (int i = S->N - 1; i >= 0 && !full; i--) full = cell_insert(S, i) == -1;
+        if (!full) break;
+        int rows = S->nc[1];
+        grow_grid(S);
+        if (S->nc[1] == rows) return;    /* no room: the states are synchronised and finite, the
+                                            events are not rebuilt; the run stops on S->fail */
+    }
     if (S->nl_on) {
         for (int i = 0; i < S->N; i++) { S->nl_n[i] = 0; nl_setc(S, i); }
         for (int i = 0; i < S->N; i++) nl_scan(S, i, 0);

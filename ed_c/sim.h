@@ -80,6 +80,10 @@ typedef struct Sim {
     uint64_t n_coll_interval, n_tc_interval;
     double max_overlap;        /* largest 1 - distance seen at a collision */
     double max_gap;            /* largest distance - 1 seen at a collision */
+    uint32_t n_regrid;         /* chute: times the cell grid grew in y (a full top-row column) */
+    /* a health check failed (overlaps, a non-finite velocity, no room for the grid): the event
+     * that found it left the state finite and the caller stops the run with this message */
+    char fail[256];
     Meas M;
     int measure;               /* accumulate contact quantities (inside window) */
     /* testing hook, called after every event: type 0 cell crossing (j = -1), 1 pair (i < j),
@@ -118,6 +122,9 @@ void sim_pos(const Sim *S, int i, double t, double out[3]);
 void sim_vel(const Sim *S, int i, double t, double out[3]);
 void sim_set_state(Sim *S, const double *pos, const double *vel);   /* warm start at S->t */
 void sim_rebuild(Sim *S);            /* sync all to S->t, normalise images, rebuild cells+events */
+/* chute: give the cell grid `rows` rows in y (arrays and neighbour tables only; sphere cells are
+ * the caller's); 0, or -1 with S->fail set if that would exceed ED_MAX_CELLS or memory */
+int  sim_resize_rows(Sim *S, int rows);
 void sim_set_gravity(Sim *S, double theta_deg);     /* initial gravity only */
 void sim_switch_gravity(Sim *S, double theta_deg);  /* mid-run: sync, set, rebuild */
 /* advance to the next particle event if it is before tlimit; returns 1 if an event was done,
