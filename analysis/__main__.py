@@ -31,6 +31,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="top of the strips in d, an integer (default ceil(2.5·layers))")
     from .window_cli import add_parser as add_window
     add_window(sub)
+    from .accuracy_cli import add_parser as add_accuracy
+    add_accuracy(sub)
     rp = sub.add_parser("report", help="profile files → REPORT_DIR/index.html + PNG figures",
                         description="Validation report from any mix of hard, soft and continuum "
                         "profile files: Figs. 4–17 of the paper where inputs exist, each with numbers "
@@ -45,6 +47,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="two hard or soft run/profile files at the same θ, one from the dense start "
                     "(spin_up_ke = 0) and one from the energetic start: adds the section 'Two basins' "
                     "(KE/N against t in √(d/g) of both)")
+    rp.add_argument("--accuracy", nargs="+", metavar="MAP", default=None,
+                    help="map files of `python -m analysis accuracy` (JSON, or directories holding them): adds "
+                    "the section 'Accuracy and stability maps'")
     rp.add_argument("--browser-check", action="store_true",
                     help="open the finished report in headless Chromium: check that every figure loads and "
                     "every local link resolves, and keep REPORT_DIR/screenshot.png of the first screen")
@@ -59,6 +64,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "window":
             from .window_cli import run as run_window
             return run_window(args)
+        if args.command == "accuracy":
+            from .accuracy_cli import run as run_accuracy
+            return run_accuracy(args)
         if args.command == "profiles":
             from .profiles import profiles_from_run
             from .schema import read_run, write_profile
@@ -93,7 +101,8 @@ def main(argv: list[str] | None = None) -> int:
                 raise AnalysisError("--steady-tol is no longer an option of report: Fig. 4 shows the steady "
                                     "verdict each run file records (docs/data-format.md §4.3; the tolerance "
                                     "is the run's own --steady-tol, recorded as steady_tol)")
-            ids = build_report(args.profiles, args.output, (lo, hi), window=args.window, basins=args.basins)
+            ids = build_report(args.profiles, args.output, (lo, hi), window=args.window, basins=args.basins,
+                               accuracy=args.accuracy)
             print(f"report: {os.path.join(args.output, 'index.html')} ({len(ids)} sections)")
             if args.browser_check:
                 from .report_browser import check_report

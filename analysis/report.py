@@ -42,6 +42,7 @@ from .schema import Profile, ProfileFileError, ProfileGroup, git_commit
 from .theory import (CLOSURES, balance_predictions, closure_predictions, load_continuum,
                      measured_conductivity, measured_viscosity)
 from .timeseries import RunVerdict, run_verdict
+from .accuracy_report import read_maps, section_html
 
 # (figure id, quantity, group, axis label, paper figure)
 PROFILE_FIGURES = (
@@ -844,7 +845,8 @@ IMAGE_CHECK = ("<script>window.addEventListener('load',function(){var im=documen
 
 
 def build_report(paths: Sequence[str], out_dir: str, msd_window: tuple[float, float] = (1.0, 5.0),
-                 window: Sequence[str] | None = None, basins: Sequence[str] | None = None) -> list[str]:
+                 window: Sequence[str] | None = None, basins: Sequence[str] | None = None,
+                 accuracy: Sequence[str] | None = None) -> list[str]:
     """Read the profile files (and the optional `analysis window` JSON results and the two
     --basins run files) and write out_dir/index.html + PNGs; returns the figure ids written or
     noted. The directory is replaced only once everything has been written."""
@@ -859,6 +861,7 @@ def build_report(paths: Sequence[str], out_dir: str, msd_window: tuple[float, fl
     continua = [p for p in profiles if p.model == "continuum"]
     window_results = read_window_results(window) if window else []
     basin_runs = read_basins(basins) if basins else []
+    maps = read_maps(accuracy) if accuracy else []
     verdicts = {id(p): run_verdict(p.attrs, p.timeseries) for p in runs + basin_runs}
     input_marks(runs + basin_runs, continua, verdicts)
     not_steady = [p for p in particles if not verdicts[id(p)].steady]
@@ -893,6 +896,7 @@ def build_report(paths: Sequence[str], out_dir: str, msd_window: tuple[float, fl
             secs.append(section_window(window_results, tmp))
         if basin_runs:
             secs.append(section_basins(basin_runs, tmp, verdicts))
+        accuracy_html = section_html(maps, tmp) if maps else ""
         extra = ""
         if boxes:
             extra = f'<p class="note">{len(boxes)} box-mode file(s) ignored: {html.escape(_names(boxes))}</p>'
@@ -904,8 +908,9 @@ def build_report(paths: Sequence[str], out_dir: str, msd_window: tuple[float, fl
                 f"<p>Written by bumpychute analysis report {__version__}, code version {html.escape(git_commit())}; "
                 f"reference: Tripathi &amp; Khakhar, PRE 81, 041307 (2010). Units m = d = g = 1.</p>"
                 f"{steadiness.html()}{runs_table(profiles)}{highlight_marks(extra)}"
-                f"<nav>{' · '.join(f'<a href=#{s.fig_id}>{s.fig_id}</a>' for s in [steadiness] + secs)}</nav>"
-                f"{''.join(s.html() for s in secs)}{IMAGE_CHECK}</body></html>")
+                f"<nav>{' · '.join(f'<a href=#{s.fig_id}>{s.fig_id}</a>' for s in [steadiness] + secs)}"
+                f"{' · <a href=#accuracy_maps>accuracy_maps</a>' if maps else ''}</nav>"
+                f"{''.join(s.html() for s in secs)}{accuracy_html}{IMAGE_CHECK}</body></html>")
         with open(os.path.join(tmp, "index.html"), "w", encoding="utf-8") as f:
             f.write(page)
         os.chmod(tmp, 0o755)
@@ -919,4 +924,4 @@ def build_report(paths: Sequence[str], out_dir: str, msd_window: tuple[float, fl
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    return [s.fig_id for s in secs]
+    return [s.fig_id for s in secs] + (["accuracy_maps"] if maps else [])

@@ -1,0 +1,181 @@
+"""Map 3 of issue 10: how long to average. One long steady hard run, warm-started, with many
+short profile blocks. The statistical error of an average over a length L is measured directly,
+as the spread of the means of the run's independent segments of length L, and compared with
+the integrated autocorrelation time of the series (err(L) ≈ σ √(2 τ_int / L) for L ≫ τ_int)."""
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from contract.profile_file import Profile
+
+from .accuracy_maps import EDCHUTE, load, pct, run_once, write_map
+from .compare import bulk_range
+from .profiles import surface_height
+
+TARGETS = (2.0, 0.5)   # % : the issue's "how long to average for 2 %, or for 0.5 %"
+
+
+def run_path(runs: str, theta: float, t_end: float) -> str:
+    return os.path.join(runs, f"averaging_hard_theta{theta:g}_t{t_end:g}.h5")
+
+
+def build(runs: str, init: str, theta: float, t_end: float, block: float) -> Profile:
+    os.makedirs(runs, exist_ok=True)
+    n_blocks = int(round(t_end / block))
+    if n_blocks < 20:
+        raise ValueError(f"--t-end / --block gives {n_blocks} blocks; need at least 20")
+    out = run_path(runs, theta, t_end)
+    cmd = [str(EDCHUTE), "--init", init, "--theta", repr(theta), "--t-avg-start", "0", "--t-end", repr(t_end),
+           "--n-blocks", str(n_blocks), "--out", out, "--overwrite", "--quiet"]
+    run_once(cmd, out, log=out + ".log")
+    return load(out)
+
+
+def bulk_block_series(p: Profile, q: str) -> np.ndarray:
+    """Per-block mean of q over the bulk strips (analysis/compare.py's bulk) of the coarse group."""
+    g = p.coarse
+    y = g.data["y"]
+    lo, hi = bulk_range(surface_height(y, g.data["nu"]))
+    sel = (y >= lo) & (y <= hi)
+    return np.nanmean(np.asarray(g.blocks[q])[:, sel], axis=1)
+
+
+def autocorrelation(x: np.ndarray) -> np.ndarray:
+    x = np.asarray(x, dtype=float) - np.mean(x)
+    n = x.size
+    f = np.fft.rfft(x, 2 * n)
+    acf = np.fft.irfft(f * np.conj(f))[:n]
+    return acf / acf[0] if acf[0] > 0 else np.zeros(n)
+
+
+def tau_int(x: np.ndarray, dt: float, c: float = 5.0) -> float:
+    """Integrated autocorrelation time, Sokal's self-consistent window (sum to the first lag
+    M ≥ c τ(M)), in the series' time units: τ = dt (1/2 + Σ_{k≥1} ρ_k)."""
+    rho = autocorrelation(x)
+    s = 0.5
+    for m in range(1, rho.size):
+        s += rho[m]
+        if m >= c * s:
+            return dt * s
+    return math.nan
+
+
+def segment_errors(series: np.ndarray, dt: float, lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For each averaging length L (multiple of dt): the relative standard deviation (%) of the
+    means of the ⌊N dt / L⌋ consecutive segments, and the number of segments."""
+    series = np.asarray(series, dtype=float)
+    mu = abs(float(np.mean(series)))
+    errs, counts = [], []
+    for L in lengths:
+        m = int(round(L / dt))
+        k = series.size // m
+        if m < 1 or k < 4:
+            errs.append(math.nan); counts.append(k); continue
+        means = series[: k * m].reshape(k, m).mean(axis=1)
+        errs.append(100.0 * float(np.std(means, ddof=1)) / mu)
+        counts.append(k)
+    return np.array(errs), np.array(counts)
+
+
+def fit_amplitude(lengths: np.ndarray, errs: np.ndarray, l_min: float) -> float:
+    """A of err(L) = A / √L, least squares in log over the lengths L ≥ l_min."""
+    sel = np.isfinite(errs) & (lengths >= l_min) & (errs > 0)
+    if not np.any(sel):
+        return math.nan
+    return float(np.exp(np.mean(np.log(errs[sel]) + 0.5 * np.log(lengths[sel]))))
+
+
+def analyse(p: Profile) -> dict:
+    block = (float(p.attrs["t_end"]) - float(p.attrs["t_avg_start"])) / int(p.coarse.attrs["n_blocks"])
+    ts = p.timeseries
+    dt_s = float(p.attrs.get("dt_series", 0.5))
+    t0 = float(p.attrs["t_avg_start"])
+    win = ts["t"] >= t0
+    series = {
+        "bulk v_x": (bulk_block_series(p, "vx"), block),
+        "bulk T": (bulk_block_series(p, "T"), block),
+        "KE/N": (ts["ke_per_particle"][win], dt_s),
+        "mean v_x (all spheres)": (ts["vx_mean"][win], dt_s),
+    }
+    span = float(p.attrs["t_end"]) - t0
+    lengths = np.unique(np.round(np.geomspace(block, span / 4, 14) / block) * block)
+    res = {}
+    for name, (x, dt) in series.items():
+        tau = tau_int(x, dt)
+        errs, counts = segment_errors(x, dt, lengths)
+        l_min = max(5.0 * tau if math.isfinite(tau) else block, block)
+        A = fit_amplitude(lengths, errs, l_min)
+        res[name] = {"tau_int": tau, "dt": dt, "errs": errs, "counts": counts, "A": A,
+                     "sigma_rel": 100.0 * float(np.std(x)) / abs(float(np.mean(x))), "x": x,
+                     "need": {t: (A / t) ** 2 if math.isfinite(A) else math.nan for t in TARGETS}}
+    return {"lengths": lengths, "block": block, "series": res, "span": span}
+
+
+def make_map(p: Profile, out_dir: str, command_line: str) -> str:
+    a = analyse(p)
+    L = a["lengths"]
+    cols = ["series", "sampled every [√(d/g)]", "τ_int [√(d/g)]", "σ/mean of one sample [%]",
+            "A in err = A/√L [% √(√(d/g))]"] + [f"L for {t:g} % [√(d/g)]" for t in TARGETS] + [
+            f"err at L = {L[i]:g} [%]" for i in (0, len(L) // 2, len(L) - 1)]
+    rows, findings = [], []
+    for name, r in a["series"].items():
+        rows.append([name, r["dt"], pct(r["tau_int"], 2), pct(r["sigma_rel"], 2), pct(r["A"], 2)]
+                    + [pct(r["need"][t], 0) for t in TARGETS]
+                    + [pct(r["errs"][i], 3) for i in (0, len(L) // 2, len(L) - 1)])
+    for name in ("bulk v_x", "bulk T"):
+        r = a["series"][name]
+        findings.append(f"{name}: τ_int ≈ {r['tau_int']:.3g} √(d/g) (from {a['block']:g}-long blocks; a block "
+                        f"longer than τ_int makes this an upper-side estimate); averaging {r['need'][2.0]:.0f} "
+                        f"√(d/g) gives a 2 % standard error, {r['need'][0.5]:.0f} gives 0.5 %")
+    r = a["series"]["KE/N"]
+    findings.append(f"KE/N sampled every {r['dt']:g}: τ_int ≈ {r['tau_int']:.3g} √(d/g); the steady criterion's "
+                    f"window (200) spans {200 / r['tau_int']:.0f} τ_int" if math.isfinite(r["tau_int"]) else "KE/N: τ_int not found")
+    findings.append(f"one run of {a['span']:g} √(d/g) at θ = {float(p.attrs['theta_deg']):g}° "
+                    f"(warm start), {float(p.attrs.get('wall_seconds', math.nan)):.0f} s of wall time")
+    fig = figure(a, out_dir)
+    return write_map(out_dir, {
+        "map": "averaging", "title": "How long to average: statistical error against the averaging time (map 3)",
+        "command": command_line,
+        "reference": "the spread of the means of independent segments of one long steady run",
+        "error_definition": "relative standard deviation of segment means, in %; bulk = analysis/compare.py's bulk "
+                            "strips, mean over them per block",
+        "columns": cols, "rows": rows, "figure": fig, "choice": (
+            f"for bulk v_x within 2 %: average ≥ {a['series']['bulk v_x']['need'][2.0]:.0f} √(d/g) "
+            f"(the default 5 × 100 = 500 gives {a['series']['bulk v_x']['A'] / math.sqrt(500):.2f} %)"),
+        "findings": findings})
+
+
+def figure(a: dict, out_dir: str) -> str:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
+    L = a["lengths"]
+    for name, r in a["series"].items():
+        ok = np.isfinite(r["errs"])
+        a1.plot(L[ok], r["errs"][ok], "o", ms=4, label=name)
+        if math.isfinite(r["A"]):
+            a1.plot(L[ok], r["A"] / np.sqrt(L[ok]), "-", color=a1.lines[-1].get_color(), lw=0.8)
+    for t in TARGETS:
+        a1.axhline(t, color="k", ls="--", lw=0.7)
+    a1.set_xscale("log"); a1.set_yscale("log")
+    a1.set_xlabel("averaging time L  [√(d/g)]"); a1.set_ylabel("standard error of the mean  [%]")
+    a1.set_title("error of an average over L (points: segments; lines: A/√L)", fontsize=9)
+    a1.legend(fontsize=7)
+    for name in ("KE/N", "mean v_x (all spheres)"):
+        r = a["series"][name]
+        rho = autocorrelation(r["x"])
+        lag = np.arange(rho.size) * r["dt"]
+        n = int(min(rho.size, max(10, 10 * (r["tau_int"] if math.isfinite(r["tau_int"]) else 10) / r["dt"])))
+        a2.plot(lag[:n], rho[:n], label=f"{name}, τ_int = {r['tau_int']:.3g}")
+    a2.axhline(0, color="k", lw=0.5)
+    a2.set_xlabel("lag  [√(d/g)]"); a2.set_ylabel("autocorrelation"); a2.legend(fontsize=7)
+    a2.set_title("autocorrelation of the time series", fontsize=9)
+    fig.tight_layout()
+    name = "averaging.png"
+    fig.savefig(os.path.join(out_dir, name), dpi=110)
+    plt.close(fig)
+    return name

@@ -1,0 +1,125 @@
+"""`python -m analysis accuracy MAP ...`: the accuracy and stability maps of issue 10, each one
+command writing a map file (docs/accuracy-maps.md) and its figure into -o DIR. Runs go to
+DIR/runs and are reused when finished, so an interrupted map resumes."""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import shlex
+import sys
+
+from .errors import AnalysisError
+
+UNITS = "Units m = d = g = 1: times in √(d/g), k in mg/d, angles in degrees."
+
+
+def _positive(s: str) -> float:
+    try:
+        v = float(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {s!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive finite number, got {s!r}")
+    return v
+
+
+def _angle(s: str) -> float:
+    v = _positive(s)
+    if v >= 90:
+        raise argparse.ArgumentTypeError(f"an inclination below 90 degrees, got {s!r}")
+    return v
+
+
+def add_parser(sub) -> None:
+    ap = sub.add_parser("accuracy", help="accuracy and stability maps (issue 10) → DIR/<map>.json + .png",
+                        description="Accuracy and stability maps: run time against error. " + UNITS)
+    ms = ap.add_subparsers(dest="map", required=True)
+
+    tc = ms.add_parser("tc", help="hard spheres: TC model t_c × mode from one steady state (map 4)",
+                       description="Every t_c and TC mode from the same steady hard state (--init), "
+                       "until steady: fate, forced-elastic fraction, profile error against the smallest t_c. " + UNITS)
+    tc.add_argument("--init", required=True, help="a steady hard run file (its /final_state is the start)")
+    tc.add_argument("--theta", type=_angle, required=True, help="inclination, degrees")
+    tc.add_argument("--tc", type=_positive, nargs="+", default=None, help="t_c values [1e-2 … 1e-6], √(d/g)")
+    tc.add_argument("--modes", nargs="+", choices=("particle", "pair"), default=["particle", "pair"])
+    tc.add_argument("--t-max", type=_positive, default=1500.0, help="end of a run that never becomes steady [1500]")
+    tc.add_argument("-o", "--output", required=True, help="map directory")
+
+    sd = ms.add_parser("soft-dt", help="soft spheres: dt divisor at fixed k from one steady state (map 1)",
+                       description="Soft runs at one k and several dt divisors (dt = t_col/divisor, Eq. 8), "
+                       "warm-started from the same steady state, averaged over the same window: profile error "
+                       "against the largest divisor, and wall seconds per √(d/g). " + UNITS)
+    sd.add_argument("--init", required=True, help="a steady run file (hard or soft) at --theta")
+    sd.add_argument("--theta", type=_angle, required=True, help="inclination, degrees")
+    sd.add_argument("--k", type=_positive, required=True, help="stiffness, mg/d")
+    sd.add_argument("--divisors", type=_positive, nargs="+", default=[10, 15, 20, 35, 70, 140],
+                    help="dt divisors; the largest is the reference [10 15 20 35 70 140]")
+    sd.add_argument("--t-avg-start", type=_positive, default=10.0, help="start of the averaging window [10]")
+    sd.add_argument("--t-end", type=_positive, default=110.0, help="end of the run [110]")
+    sd.add_argument("-o", "--output", required=True, help="map directory")
+
+    bc = ms.add_parser("binary", help="soft spheres: one binary collision's e and t_col against the divisor",
+                       description="A pair and a base collision in YADE (yade_scripts/binary_collision.py) "
+                       "for each k and divisor: the relative errors of e (Eq. 10) and of the contact time "
+                       "(Eq. 8), and the smallest divisor that keeps e within 1 % and 5 %. " + UNITS)
+    bc.add_argument("--k", type=_positive, nargs="+", default=[2e5, 2e6, 2e7], help="stiffnesses, mg/d")
+    bc.add_argument("--divisors", type=_positive, nargs="+",
+                    default=[2, 3, 5, 7, 10, 15, 20, 35, 70, 140], help="dt divisors")
+    bc.add_argument("-o", "--output", required=True, help="map directory")
+
+    av = ms.add_parser("averaging", help="statistical error against the averaging time (map 3)",
+                       description="One long steady hard run (warm start, many short blocks): the "
+                       "integrated autocorrelation time of KE/N and the bulk v_x, and the standard error of "
+                       "bulk v_x and T against the averaging time, measured from independent segments. " + UNITS)
+    av.add_argument("--init", required=True, help="a steady hard run file at --theta")
+    av.add_argument("--theta", type=_angle, required=True, help="inclination, degrees")
+    av.add_argument("--t-end", type=_positive, default=5000.0, help="length of the run [5000]")
+    av.add_argument("--block", type=_positive, default=5.0, help="block length of the profile blocks [5]")
+    av.add_argument("-o", "--output", required=True, help="map directory")
+
+    st = ms.add_parser("stiffness", help="soft spheres against hard: error and N_c against k (map 2)",
+                       description="Steady soft profile files at one θ against the steady hard profile at the "
+                       "same θ: error per k, and the fit N_c ∝ k^p (the paper: p = −1/2). " + UNITS)
+    st.add_argument("--hard", required=True, help="steady hard profile (run) file")
+    st.add_argument("--soft", nargs="+", required=True, help="steady soft profile files, one per k")
+    st.add_argument("-o", "--output", required=True, help="map directory")
+
+
+def run(args: argparse.Namespace) -> int:
+    cmd = "python -m analysis accuracy " + " ".join(shlex.quote(a) for a in sys.argv[2:]) \
+        if len(sys.argv) > 2 and sys.argv[1] == "accuracy" else f"python -m analysis accuracy {args.map} ..."
+    out = args.output
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise AnalysisError(f"{out}: exists and is not a directory")
+    for name in ("init", "hard"):
+        p = getattr(args, name, None)
+        if p is not None and not os.path.isfile(p):
+            raise AnalysisError(f"--{name} {p}: no such file")
+    for p in getattr(args, "soft", None) or []:
+        if not os.path.isfile(p):
+            raise AnalysisError(f"--soft {p}: no such file")
+    runs = os.path.join(out, "runs")
+    if args.map == "tc":
+        from . import accuracy_tc as m
+        ps = m.build(runs, args.init, args.theta, args.t_max, tuple(args.tc or m.TCS), tuple(args.modes))
+        path = m.make_map(ps, out, cmd, args.init, args.theta)
+    elif args.map == "soft-dt":
+        from . import accuracy_soft_dt as m
+        if not args.t_end > args.t_avg_start:
+            raise AnalysisError(f"--t-end {args.t_end:g} must be after --t-avg-start {args.t_avg_start:g}")
+        ps = m.build(runs, args.init, args.theta, args.k, sorted(args.divisors), args.t_avg_start, args.t_end)
+        path = m.make_map(ps, out, cmd, args.init, args.theta, args.k)
+    elif args.map == "binary":
+        from . import accuracy_binary as m
+        rows = m.measure(sorted(args.k), sorted(args.divisors))
+        path = m.make_map(rows, out, cmd)
+    elif args.map == "averaging":
+        from . import accuracy_averaging as m
+        run_file = m.build(runs, args.init, args.theta, args.t_end, args.block)
+        path = m.make_map(run_file, out, cmd)
+    else:
+        from . import accuracy_stiffness as m
+        path = m.make_map(args.hard, args.soft, out, cmd)
+    print(f"accuracy: wrote {path}")
+    return 0

@@ -1,0 +1,149 @@
+"""What every accuracy map shares (docs/accuracy-maps.md): the bulk error of a profile against
+a reference with its own statistical error, running a case once (a finished file is reused, so
+an interrupted map resumes), and writing the map file."""
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import math
+import os
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from contract.profile_file import Profile, read_profile
+
+from .compare import deviation, match_strips
+from .errors import AnalysisError
+from .profiles import surface_height
+from .window_runs import finished
+
+ROOT = Path(__file__).resolve().parents[1]
+EDCHUTE = ROOT / "ed_c" / "edchute"
+CHUTE = ROOT / "yade_scripts" / "chute.py"
+# the issue's quantities: v_x, T, ν, P and Γ (analysis/compare.py's bulk, coarse 1 d strips)
+QUANTITIES = ("vx", "T", "nu", "P", "Gamma")
+ERROR_DEFINITION = ("bulk RMS and max relative deviation (analysis/compare.py: strips with 2 ≤ y ≤ h − 2, "
+                    "deviation over max |reference| in the bulk) on the 1 d strips; 'stat' is the RMS over "
+                    "the bulk of the combined 1-σ block errors of both profiles, on the same scale")
+
+
+@dataclass(frozen=True)
+class BulkError:
+    """Percentages: RMS and max relative deviation, and the statistical error of the difference."""
+    rms: float
+    max: float
+    stat: float
+
+    @property
+    def resolved(self) -> bool:
+        """The deviation is larger than the noise of the two profiles (2 combined σ)."""
+        return math.isfinite(self.rms) and self.rms > 2.0 * self.stat
+
+
+def bulk_error(a: Profile, ref: Profile, q: str, group: str = "coarse") -> BulkError:
+    """Deviation of quantity q of profile a from ref on their common strips."""
+    ga, gb = a.groups.get(group), ref.groups.get(group)
+    if ga is None or gb is None or q not in ga.data or q not in gb.data:
+        return BulkError(math.nan, math.nan, math.nan)
+    dy = float(gb.attrs.get("dy", 1.0))
+    ia, ib = match_strips(ga.data["y"], gb.data["y"], dy)
+    y = gb.data["y"][ib]
+    h = surface_height(gb.data["y"], gb.data["nu"])
+    ea = ga.err(q)[ia] if ga.err(q) is not None else np.zeros(ia.size)
+    eb = gb.err(q)[ib] if gb.err(q) is not None else np.zeros(ib.size)
+    d = deviation(y, ga.data[q][ia], gb.data[q][ib], h, ea, eb)
+    if d.n_bulk == 0:
+        return BulkError(math.nan, math.nan, math.nan)
+    sel = (y >= d.y_lo) & (y <= d.y_hi) & np.isfinite(ga.data[q][ia]) & np.isfinite(gb.data[q][ib])
+    comb = np.sqrt(np.nan_to_num(ea[sel]) ** 2 + np.nan_to_num(eb[sel]) ** 2) / d.scale
+    return BulkError(100.0 * d.rms_rel, 100.0 * d.max_rel, 100.0 * float(np.sqrt(np.mean(comb ** 2))))
+
+
+def bulk_errors(a: Profile, ref: Profile, quantities: Sequence[str] = QUANTITIES) -> dict[str, BulkError]:
+    return {q: bulk_error(a, ref, q) for q in quantities}
+
+
+def run_once(cmd: Sequence[str], out: str, ok_codes: Sequence[int] = (0, 3), log: str | None = None) -> str:
+    """Run `cmd` (which writes `out`) unless `out` is already finished; a half-written file is
+    replaced. Returns out."""
+    if finished(out):
+        return out
+    for stale in (out, out + ".ckpt", out + ".ckpt.yade.gz"):
+        if os.path.exists(stale):
+            os.remove(stale)
+    print(f"accuracy: running {os.path.basename(out)}", file=sys.stderr, flush=True)
+    with open(log or os.devnull, "w") as lf:
+        r = subprocess.run(list(cmd), stdout=lf, stderr=subprocess.STDOUT, cwd=str(ROOT))
+    if r.returncode not in ok_codes:
+        tail = Path(log).read_text()[-1500:] if log else ""
+        raise AnalysisError(f"{os.path.basename(out)}: {cmd[0]} exited {r.returncode} {tail}")
+    return out
+
+
+def soft_profile(run: str, prof: str, n_blocks: int = 5) -> str:
+    """The §3 profile file of a soft run file (`python -m analysis profiles`), made once."""
+    if os.path.exists(prof) and os.path.getmtime(prof) >= os.path.getmtime(run):
+        return prof
+    r = subprocess.run([sys.executable, "-m", "analysis", "profiles", run, "-o", prof, "--n-blocks", str(n_blocks)],
+                       capture_output=True, text=True, cwd=str(ROOT))
+    if r.returncode != 0:
+        raise AnalysisError(f"profiles of {run}: {r.stderr.strip()[-800:]}")
+    return prof
+
+
+def load(path: str) -> Profile:
+    return read_profile(path)
+
+
+def measured() -> dict[str, str]:
+    load1 = " ".join(Path("/proc/loadavg").read_text().split()[:3]) if os.path.exists("/proc/loadavg") else "?"
+    return {"date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+            "host": f"nproc={os.cpu_count()}", "load": load1}
+
+
+def pct(x: float, nd: int = 2) -> float | None:
+    return None if not math.isfinite(x) else round(float(x), nd)
+
+
+def write_map(out_dir: str, m: dict[str, Any]) -> str:
+    """Write out_dir/<map>.json (docs/accuracy-maps.md) atomically; returns its path."""
+    need = ("map", "title", "command", "reference", "error_definition", "columns", "rows", "figure",
+            "choice", "findings")
+    missing = [k for k in need if k not in m]
+    if missing:
+        raise ValueError(f"map file lacks {', '.join(missing)}")
+    for r in m["rows"]:
+        if len(r) != len(m["columns"]):
+            raise ValueError(f"row {r} has {len(r)} cells, the header {len(m['columns'])}")
+    m = dict(m, schema=1, measured=m.get("measured") or measured())
+    os.makedirs(out_dir, exist_ok=True)
+    path = os.path.join(out_dir, f"{m['map']}.json")
+    tmp = path + ".tmp"
+    with open(tmp, "w", encoding="utf-8") as f:
+        json.dump(m, f, indent=1, allow_nan=False, default=lambda o: None)
+    os.replace(tmp, path)
+    return path
+
+
+def read_map(path: str) -> dict[str, Any]:
+    try:
+        with open(path, encoding="utf-8") as f:
+            m = json.load(f)
+    except (OSError, json.JSONDecodeError) as exc:
+        raise AnalysisError(f"{path}: not a map file ({exc})") from None
+    if not isinstance(m, dict) or m.get("schema") != 1 or "map" not in m:
+        raise AnalysisError(f"{path}: not a map file (docs/accuracy-maps.md, schema 1)")
+    return m
+
+
+def wall_per_tau(p: Profile) -> float:
+    """Wall seconds per simulated time unit of a run (its whole length)."""
+    a = p.attrs
+    t = float(a.get("t_reached", a.get("t_end", math.nan)))
+    t0 = 0.0
+    return float(a.get("wall_seconds", math.nan)) / (t - t0) if t > t0 else math.nan

@@ -1,0 +1,129 @@
+"""Map 1 of issue 10: the soft time step. At one k, every dt divisor (dt = t_col/divisor, t_col
+from Eq. 8) starts from the same steady state (`--init`) and averages over the same fixed
+window, so that only the time step differs; the error is against the largest divisor."""
+from __future__ import annotations
+
+import math
+import os
+from typing import Sequence
+
+from contract.profile_file import Profile
+
+from .accuracy_maps import (CHUTE, ERROR_DEFINITION, QUANTITIES, bulk_errors, load, pct, run_once,
+                            soft_profile, write_map)
+from .timeseries import run_verdict
+from .window_runs import _attrs as run_attrs
+
+BOUND = 1.0   # % : the time-step error a default divisor must stay under (issue 10)
+
+
+def k_name(k: float) -> str:
+    """2e5 for 200000: short, and the same in file names as in the issue's tables."""
+    m, e = f"{k:e}".split("e")
+    return f"{float(m):g}e{int(e)}"
+
+
+def run_path(runs: str, k: float, div: float) -> str:
+    return os.path.join(runs, f"soft_dt_k{k_name(k)}_div{div:g}.h5")
+
+
+def command(init: str, theta: float, k: float, div: float, t0: float, t1: float, out: str) -> list[str]:
+    return ["yade", "-n", "-x", str(CHUTE), "--theta", repr(theta), "--k", repr(k), "--dt-divisor", repr(div),
+            "--init", init, "--t-avg-start", repr(t0), "--t-end", repr(t1), "--n-blocks", "5", "--out", out]
+
+
+def build(runs: str, init: str, theta: float, k: float, divisors: Sequence[float], t0: float,
+          t1: float) -> dict[float, Profile]:
+    """Run the cheap divisors first: an interrupted map has its fast points."""
+    os.makedirs(runs, exist_ok=True)
+    ps = {}
+    for div in sorted(divisors):
+        run = run_path(runs, k, div)
+        run_once(command(init, theta, k, div, t0, t1, run), run, log=run + ".log")
+        prof = load(soft_profile(run, run[:-3] + "_prof.h5"))
+        for key, v in run_attrs(run).items():       # the cost and the divisor live in the run file
+            prof.attrs.setdefault(key, v)
+        ps[div] = prof
+    return ps
+
+
+def cost(p: Profile) -> float:
+    """Wall seconds per √(d/g) over the whole run."""
+    t = float(p.attrs.get("t_end", math.nan))
+    return float(p.attrs.get("wall_seconds", math.nan)) / t if t > 0 else math.nan
+
+
+def choose(errs: dict[float, dict], ref_div: float) -> tuple[float | None, str]:
+    """The cheapest (smallest) divisor whose RMS deviation is under BOUND for every quantity."""
+    ok = [d for d in sorted(errs) if d != ref_div and all(math.isfinite(e.rms) and e.rms < BOUND for e in errs[d].values())]
+    if not ok:
+        return None, f"no divisor below {ref_div:g} keeps every bulk RMS deviation under {BOUND:g} %"
+    d = ok[0]
+    worst = max(errs[d].values(), key=lambda e: e.rms)
+    unres = all(not e.resolved for e in errs[d].values())
+    return d, (f"divisor {d:g} is the cheapest with every bulk RMS deviation from divisor {ref_div:g} under "
+               f"{BOUND:g} % (largest {worst.rms:.2f} %, statistical {worst.stat:.2f} %"
+               f"{'; no deviation is resolved above 2 σ' if unres else ''})")
+
+
+def make_map(ps: dict[float, Profile], out_dir: str, command_line: str, init: str, theta: float, k: float) -> str:
+    ref_div = max(ps)
+    ref = ps[ref_div]
+    errs = {d: bulk_errors(p, ref) for d, p in ps.items() if d != ref_div}
+    c_ref = cost(ref)
+    cols = (["divisor", "window check", "KE/N (window)", "wall per τ [s]", "cost / cost(ref)"]
+            + [f"{q} RMS (stat) [%]" for q in QUANTITIES] + [f"{q} max [%]" for q in ("vx", "T")])
+    rows = []
+    for d in sorted(ps):
+        p = ps[d]
+        e = errs.get(d, {})
+        ke = p.timeseries.get("ke_per_particle")
+        t = p.timeseries.get("t")
+        win = (t >= float(p.attrs.get("t_avg_start", 0))) if t is not None else None
+        rows.append([f"{d:g}", run_verdict(p.attrs, p.timeseries).name,
+                     pct(float(ke[win].mean()), 3) if ke is not None and win is not None and win.any() else None,
+                     pct(cost(p), 3), pct(cost(p) / c_ref, 3)]
+                    + [f"{e[q].rms:.2f} ({e[q].stat:.2f})" if q in e else "reference" for q in QUANTITIES]
+                    + [pct(e[q].max, 2) if q in e else None for q in ("vx", "T")])
+    chosen, why = choose(errs, ref_div)
+    findings = [f"divisor {d:g}: " + ", ".join(f"{q} {errs[d][q].rms:.2f} ± {errs[d][q].stat:.2f} %" for q in QUANTITIES)
+                + f"; cost ×{cost(ps[d]) / c_ref:.2f} of divisor {ref_div:g}" for d in sorted(errs)]
+    a0 = ref.attrs
+    findings.append(f"averaging window [{float(a0.get('t_avg_start', math.nan)):g}, {float(a0.get('t_end', math.nan)):g}] "
+                    f"in 5 blocks: the statistical error sets how small an error this map can resolve")
+    fig = figure(ps, errs, ref_div, out_dir, k)
+    return write_map(out_dir, {
+        "map": f"soft_dt_k{k_name(k)}",
+        "title": f"Soft spheres, k = {k_name(k)}: time-step divisor at θ = {theta:g}° (map 1)",
+        "command": command_line,
+        "reference": f"divisor {ref_div:g} at the same k; every run warm-started from {os.path.basename(init)}",
+        "error_definition": ERROR_DEFINITION, "columns": cols, "rows": rows, "figure": fig,
+        "choice": why, "chosen_divisor": chosen, "findings": findings})
+
+
+def figure(ps: dict[float, Profile], errs: dict, ref_div: float, out_dir: str, k: float) -> str:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
+    ds = sorted(errs)
+    for q, mk in zip(QUANTITIES, "osd^v"):
+        r = [errs[d][q].rms for d in ds]
+        s = [errs[d][q].stat for d in ds]
+        a1.plot(ds, r, mk + "-", label=f"{q} RMS")
+        a1.plot(ds, s, mk + ":", color=a1.lines[-1].get_color(), alpha=0.6, lw=1)
+    a1.axhline(BOUND, color="k", lw=0.8, ls="--", label=f"{BOUND:g} % bound")
+    a1.set_xscale("log"); a1.set_yscale("log")
+    a1.set_xlabel("dt divisor (dt = t_col / divisor)"); a1.set_ylabel(f"bulk deviation from divisor {ref_div:g}  [%]")
+    a1.set_title(f"k = {k_name(k)}: error (solid) and statistical error (dotted)", fontsize=9)
+    a1.legend(fontsize=7)
+    dd = sorted(ps)
+    a2.plot(dd, [cost(ps[d]) for d in dd], "ko-")
+    a2.set_xscale("log"); a2.set_yscale("log")
+    a2.set_xlabel("dt divisor"); a2.set_ylabel("wall seconds per √(d/g) (one thread)")
+    a2.set_title("cost", fontsize=9)
+    fig.tight_layout()
+    name = f"soft_dt_k{k_name(k)}.png"
+    fig.savefig(os.path.join(out_dir, name), dpi=110)
+    plt.close(fig)
+    return name

@@ -1,0 +1,89 @@
+"""Map 2 of issue 10: soft stiffness against the hard spheres at the same θ. The paper (Sec. V B,
+Sec. VII): profiles "identical for k ≥ 2e6", and N_c ∝ k^(−1/2). Here both as numbers: the bulk
+error of each steady soft profile against the steady hard profile, with its statistical error,
+and the fitted exponent p with its uncertainty (analysis/contacts_vs_k.py)."""
+from __future__ import annotations
+
+import math
+import os
+from typing import Sequence
+
+import numpy as np
+
+from .accuracy_maps import ERROR_DEFINITION, QUANTITIES, bulk_errors, load, pct, write_map
+from .accuracy_soft_dt import k_name
+from .contacts_vs_k import fit_power_law
+from .errors import AnalysisError
+from .timeseries import run_verdict
+
+
+def make_map(hard_path: str, soft_paths: Sequence[str], out_dir: str, command_line: str) -> str:
+    hard = load(hard_path)
+    if hard.model != "hard" or not hard.groups:
+        raise AnalysisError(f"{hard_path}: not a hard profile with /profiles")
+    theta = float(hard.attrs.get("theta_deg", math.nan))
+    softs = []
+    for p in map(load, soft_paths):
+        if p.model != "soft" or not p.groups:
+            raise AnalysisError(f"{p.path}: not a soft profile file with /profiles (make one with analysis profiles)")
+        th = float(p.attrs.get("theta_deg", math.nan))
+        if math.isfinite(th) and math.isfinite(theta) and abs(th - theta) > 1e-9:
+            raise AnalysisError(f"{p.path}: θ = {th:g}°, the hard reference is at {theta:g}°")
+        softs.append(p)
+    softs.sort(key=lambda p: float(p.attrs["k"]))
+    hv = run_verdict(hard.attrs, hard.timeseries).name
+    cols = ["k [mg/d]", "verdict", "window [√(d/g)]", "KE/N / hard"] + [f"{q} RMS (stat) [%]" for q in QUANTITIES] \
+        + ["v_x max [%]", "contacts per volume"]
+    rows, findings = [], []
+    ke_h = float(hard.attrs.get("steady_ke_mean", math.nan))
+    for p in softs:
+        e = bulk_errors(p, hard)
+        ke = float(p.attrs.get("steady_ke_mean", math.nan))
+        win = f"[{float(p.attrs['t_avg_start']):.1f}, {float(p.attrs['t_end']):.1f}]"
+        rows.append([k_name(float(p.attrs["k"])), run_verdict(p.attrs, p.timeseries).name, win, pct(ke / ke_h, 3)]
+                    + [f"{e[q].rms:.2f} ({e[q].stat:.2f})" for q in QUANTITIES]
+                    + [pct(e["vx"].max, 2), pct(float(p.attrs.get("contacts_per_volume_mean", math.nan)), 4)])
+        res = [q for q in QUANTITIES if e[q].resolved]
+        findings.append(f"k = {k_name(float(p.attrs['k']))}: bulk RMS v_x {e['vx'].rms:.2f} ± {e['vx'].stat:.2f} %, "
+                        f"T {e['T'].rms:.2f} ± {e['T'].stat:.2f} %; resolved above 2 σ: {', '.join(res) or 'none'}")
+    ks = np.array([float(p.attrs["k"]) for p in softs])
+    nc = np.array([float(p.attrs.get("contacts_per_volume_mean", math.nan)) for p in softs])
+    ne = np.array([float(p.attrs.get("contacts_per_volume_mean_err", math.nan)) for p in softs])
+    fit = None
+    if np.count_nonzero(np.isfinite(nc) & (nc > 0)) >= 2 and np.ptp(ks) > 0:
+        fit = fit_power_law(ks, nc, ne if np.all(np.isfinite(ne)) else None)
+        findings.append(f"N_c ∝ k^p: p = {fit.p:.3f} ± {fit.p_err:.3f} ({fit.n_points} stiffnesses, {fit.method}); "
+                        "the paper: −1/2")
+    findings.append(f"hard reference {os.path.basename(hard_path)}: {hv}, window "
+                    f"[{float(hard.attrs['t_avg_start']):g}, {float(hard.attrs['t_end']):g}]")
+    fig = figure(softs, hard, ks, nc, fit, out_dir)
+    return write_map(out_dir, {
+        "map": "stiffness", "title": f"Soft spheres against hard at θ = {theta:g}°: stiffness k (map 2)",
+        "command": command_line, "reference": f"the steady hard profile {os.path.basename(hard_path)}",
+        "error_definition": ERROR_DEFINITION, "columns": cols, "rows": rows, "figure": fig, "choice": "",
+        "fit_p": None if fit is None else fit.p, "findings": findings})
+
+
+def figure(softs, hard, ks, nc, fit, out_dir: str) -> str:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
+    for q, mk in zip(QUANTITIES, "osd^v"):
+        es = [bulk_errors(p, hard, (q,))[q] for p in softs]
+        a1.errorbar(ks, [e.rms for e in es], yerr=[e.stat for e in es], fmt=mk + "-", ms=5, capsize=2, label=q)
+    a1.set_xscale("log"); a1.set_yscale("log")
+    a1.set_xlabel("k  [mg/d]"); a1.set_ylabel("bulk RMS deviation from hard  [%] (bars: statistical)")
+    a1.legend(fontsize=7)
+    ok = np.isfinite(nc) & (nc > 0)
+    a2.plot(ks[ok], nc[ok], "ko", label="measured")
+    if fit is not None:
+        kk = np.geomspace(ks[ok].min(), ks[ok].max(), 20)
+        a2.plot(kk, np.exp(fit.log_a) * kk ** fit.p, "r-", label=f"fit p = {fit.p:.3f} ± {fit.p_err:.3f}")
+    a2.set_xscale("log"); a2.set_yscale("log")
+    a2.set_xlabel("k  [mg/d]"); a2.set_ylabel("contacts per unit volume  [d⁻³]"); a2.legend(fontsize=7)
+    fig.tight_layout()
+    name = "stiffness.png"
+    fig.savefig(os.path.join(out_dir, name), dpi=110)
+    plt.close(fig)
+    return name

@@ -1,0 +1,134 @@
+"""Map 4 of issue 10: the hard spheres' TC model (Luding & McNamara; the paper, Sec. II and
+Sec. V A). Every t_c and TC mode starts from the same steady hard state (`--init`), runs until
+steady (docs/data-format.md §4.3) and records its fate, its forced-elastic fraction (collisions
+made elastic by the TC rule over all collisions) and its profiles' error against the smallest
+t_c of the same mode."""
+from __future__ import annotations
+
+import math
+import os
+from typing import Sequence
+
+import numpy as np
+
+from contract.profile_file import Profile
+
+from .accuracy_maps import (EDCHUTE, ERROR_DEFINITION, QUANTITIES, bulk_errors, load, pct, run_once,
+                            write_map)
+from .timeseries import run_verdict
+
+TCS = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
+MODES = ("particle", "pair")
+# the paper, Sec. V A: t_c → (fate, forced-elastic fraction in %)
+PAPER = {1e-2: ("accelerating", 30.0), 1e-3: ("accelerating", 5.0), 1e-4: ("steady", 2.0), 1e-5: ("steady", 0.5)}
+
+
+def run_path(runs: str, mode: str, tc: float) -> str:
+    return os.path.join(runs, f"tc_{mode}_{tc:g}.h5")
+
+
+def command(init: str, theta: float, mode: str, tc: float, out: str, t_max: float,
+            extra: Sequence[str] = ()) -> list[str]:
+    return [str(EDCHUTE), "--init", init, "--theta", repr(theta), "--tc", repr(tc), "--tc-mode", mode,
+            "--until-steady", "--t-max", repr(t_max), "--out", out, "--overwrite", "--quiet", *extra]
+
+
+def forced_elastic_percent(p: Profile) -> float:
+    n = float(p.attrs.get("n_collisions", 0))
+    return 100.0 * float(p.attrs.get("n_tc_elastic", 0)) / n if n > 0 else math.nan
+
+
+def fate(p: Profile) -> str:
+    return run_verdict(p.attrs, p.timeseries).name
+
+
+def build(runs: str, init: str, theta: float, t_max: float, tcs: Sequence[float] = TCS,
+          modes: Sequence[str] = MODES, extra: Sequence[str] = ()) -> dict[tuple[str, float], Profile]:
+    os.makedirs(runs, exist_ok=True)
+    out = {}
+    for mode in modes:
+        for tc in tcs:
+            path = run_path(runs, mode, tc)
+            run_once(command(init, theta, mode, tc, path, t_max, extra), path, log=path + ".log")
+            out[(mode, tc)] = load(path)
+    return out
+
+
+def make_map(ps: dict[tuple[str, float], Profile], out_dir: str, command_line: str, init: str,
+             theta: float) -> str:
+    modes = sorted({m for m, _ in ps}, key=lambda m: MODES.index(m) if m in MODES else 9)
+    cols = ["TC mode", "t_c", "fate", "forced elastic [%]", "paper: fate, forced elastic [%]", "KE/N",
+            "t reached"] + [f"{q} RMS (stat) [%]" for q in QUANTITIES] + ["wall [s]"]
+    rows, findings = [], []
+    for mode in modes:
+        tcs = sorted(tc for m, tc in ps if m == mode)
+        ref_tc = min(tcs)
+        ref = ps[(mode, ref_tc)]
+        ref_ok = bool(ref.groups) and fate(ref) == "steady"
+        for tc in sorted(tcs, reverse=True):
+            p = ps[(mode, tc)]
+            f = fate(p)
+            errs = bulk_errors(p, ref) if (ref_ok and p.groups and f == "steady" and tc != ref_tc) else {}
+            paper = PAPER.get(tc)
+            ke = float(p.attrs.get("steady_ke_mean", math.nan)) if f == "steady" else float(p.timeseries["ke_per_particle"][-1])
+            rows.append([mode, f"{tc:g}", f, pct(forced_elastic_percent(p), 3),
+                         f"{paper[0]}, {paper[1]:g}" if paper else None, pct(ke, 2),
+                         pct(float(p.attrs.get("t_reached", math.nan)), 1)]
+                        + [f"{errs[q].rms:.2f} ({errs[q].stat:.2f})" if q in errs else None for q in QUANTITIES]
+                        + [pct(float(p.attrs.get("wall_seconds", math.nan)), 1)])
+        fates = ", ".join(f"{tc:g}: {fate(ps[(mode, tc)])} ({forced_elastic_percent(ps[(mode, tc)]):.2g} %)"
+                          for tc in sorted(tcs, reverse=True))
+        findings.append(f"{mode} mode, t_c: fate (forced-elastic fraction): {fates}.")
+    for tc, (pf, pfrac) in sorted(PAPER.items(), reverse=True):
+        ours = [(m, ps[(m, tc)]) for m in modes if (m, tc) in ps]
+        if ours:
+            s = "; ".join(f"{m}: {fate(p)}, {forced_elastic_percent(p):.2g} %" for m, p in ours)
+            agree = all(fate(p) == pf for _, p in ours)
+            findings.append(f"t_c = {tc:g}: paper {pf}, {pfrac:g} % forced elastic; here {s} — fate "
+                            f"{'agrees' if agree else 'differs'}.")
+    fig = figure(ps, out_dir)
+    return write_map(out_dir, {
+        "map": "tc", "title": f"Hard spheres: the TC model's t_c and mode at θ = {theta:g}° (map 4)",
+        "command": command_line,
+        "reference": f"the smallest t_c of the same mode; every run starts from the steady state of {os.path.basename(init)}",
+        "error_definition": ERROR_DEFINITION, "columns": cols, "rows": rows, "figure": fig,
+        "choice": "", "findings": findings})
+
+
+def figure(ps: dict[tuple[str, float], Profile], out_dir: str) -> str:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
+    colors = {"steady": "tab:green", "accelerating": "tab:red", "collapsed": "tab:blue"}
+    for mode, mk in zip(MODES, ("o", "s")):
+        tcs = sorted(tc for m, tc in ps if m == mode)
+        if not tcs:
+            continue
+        fr = [forced_elastic_percent(ps[(mode, tc)]) for tc in tcs]
+        a1.plot(tcs, fr, "-", color="0.6", lw=1)
+        for tc, v in zip(tcs, fr):
+            a1.plot([tc], [max(v, 1e-5)], mk, color=colors.get(fate(ps[(mode, tc)]), "k"), ms=8)
+        a1.plot([], [], mk, color="0.3", label=f"{mode} mode")
+    pt = sorted(PAPER)
+    a1.plot(pt, [PAPER[t][1] for t in pt], "k*", ms=10, label="paper (Sec. V A)")
+    for name, c in colors.items():
+        a1.plot([], [], "o", color=c, label=name)
+    a1.set_xscale("log"); a1.set_yscale("log")
+    a1.set_xlabel("t_c  [√(d/g)]"); a1.set_ylabel("forced-elastic collisions  [%]")
+    a1.legend(fontsize=7); a1.set_title("fate and forced-elastic fraction")
+    for (mode, tc), p in sorted(ps.items()):
+        t, ke = p.timeseries["t"], p.timeseries["ke_per_particle"]
+        a2.plot(t, ke, lw=0.8, ls="-" if mode == "particle" else "--", label=f"{mode} {tc:g}")
+    kes = np.concatenate([p.timeseries["ke_per_particle"] for p in ps.values()])
+    kes = kes[np.isfinite(kes)]
+    if kes.size:
+        lo, hi = np.percentile(kes, [0.5, 99.5])
+        a2.set_ylim(max(0.0, lo - 0.05 * (hi - lo)), hi + 0.05 * (hi - lo))
+    a2.set_xlabel("t  [√(d/g)]"); a2.set_ylabel("KE/N  [mgd]"); a2.legend(fontsize=6, ncol=2)
+    a2.set_title("kinetic energy from the same steady start")
+    fig.tight_layout()
+    name = "tc.png"
+    fig.savefig(os.path.join(out_dir, name), dpi=110)
+    plt.close(fig)
+    return name

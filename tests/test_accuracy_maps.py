@@ -1,0 +1,85 @@
+"""The shared machinery of the accuracy maps (analysis/accuracy_maps.py, docs/accuracy-maps.md):
+the bulk error against a reference with its statistical error, and the map file."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from analysis.accuracy_maps import BulkError, bulk_error, read_map, write_map
+from analysis.errors import AnalysisError
+from contract.profile_file import Profile, ProfileGroup
+
+
+def profile(vx, vx_err, nu=None) -> Profile:
+    y = np.arange(20) + 0.5
+    nu = np.where(y < 15, 0.5, 0.0) if nu is None else nu
+    g = ProfileGroup(attrs={"dy": 1.0, "kind": "strip"},
+                     data={"y": y, "nu": nu, "vx": np.asarray(vx, float), "vx_err": np.asarray(vx_err, float)})
+    return Profile(path="x", attrs={"model": "hard"}, groups={"coarse": g})
+
+
+def test_a_profile_against_itself_has_zero_error_and_its_own_noise():
+    vx = np.linspace(1, 4, 20)
+    e = bulk_error(profile(vx, 0.01 * vx), profile(vx, 0.01 * vx), "vx")
+    assert e.rms == 0 and e.max == 0
+    # combined bars √2 × 1 % of the local value, scaled by the bulk maximum
+    assert 0.5 < e.stat < 1.5 and not e.resolved
+
+
+def test_a_uniform_two_percent_offset_is_measured_and_resolved():
+    vx = np.full(20, 3.0)
+    e = bulk_error(profile(1.02 * vx, 0.001 * vx), profile(vx, 0.001 * vx), "vx")
+    assert e.rms == pytest.approx(2.0, rel=1e-9) and e.max == pytest.approx(2.0, rel=1e-9)
+    assert e.resolved
+
+
+def test_only_the_bulk_counts():
+    vx = np.full(20, 3.0)
+    a = vx.copy()
+    a[0] = 100.0          # y = 0.5: next to the base, outside the bulk (y >= 2)
+    a[19] = 100.0         # above the surface
+    assert bulk_error(profile(a, 0 * vx), profile(vx, 0 * vx), "vx").rms == 0
+
+
+def test_a_missing_quantity_gives_nan():
+    vx = np.ones(20)
+    e = bulk_error(profile(vx, vx), profile(vx, vx), "T")
+    assert math.isnan(e.rms) and not e.resolved
+
+
+def _map(**over):
+    m = {"map": "m1", "title": "t", "command": "c", "reference": "r", "error_definition": "d",
+         "columns": ["a", "b"], "rows": [[1, 2.5], ["x", None]], "figure": None, "choice": "", "findings": ["f"]}
+    m.update(over)
+    return m
+
+
+def test_map_file_round_trip(tmp_path):
+    p = write_map(str(tmp_path), _map())
+    m = read_map(p)
+    assert m["schema"] == 1 and m["rows"][1] == ["x", None] and "date" in m["measured"]
+
+
+def test_map_file_rejects_ragged_rows_and_missing_keys(tmp_path):
+    with pytest.raises(ValueError, match="cells"):
+        write_map(str(tmp_path), _map(rows=[[1]]))
+    bad = _map()
+    del bad["reference"]
+    with pytest.raises(ValueError, match="reference"):
+        write_map(str(tmp_path), bad)
+    assert not list(tmp_path.iterdir())
+
+
+def test_a_foreign_json_is_not_a_map_file(tmp_path):
+    p = tmp_path / "x.json"
+    p.write_text(json.dumps({"hello": 1}))
+    with pytest.raises(AnalysisError, match="not a map file"):
+        read_map(str(p))
+    p.write_text("{truncated")
+    with pytest.raises(AnalysisError, match="not a map file"):
+        read_map(str(p))
+
+
+def test_bulk_error_resolved_rule():
+    assert BulkError(3.0, 4.0, 1.0).resolved and not BulkError(1.5, 2.0, 1.0).resolved
