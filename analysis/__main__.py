@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 
@@ -73,11 +74,19 @@ def main(argv: list[str] | None = None) -> int:
 
             if args.n_blocks < 2:
                 raise AnalysisError("--n-blocks must be at least 2 for a standard error")
-            if args.y_top is not None and (args.y_top <= 0 or args.y_top != int(args.y_top)):
+            if args.y_top is not None and not (math.isfinite(args.y_top) and args.y_top > 0
+                                               and args.y_top == int(args.y_top)):
                 raise AnalysisError(f"--y-top {args.y_top} must be a positive integer number of diameters")
             out_dir = os.path.dirname(os.path.abspath(args.output))
+            if not os.path.isdir(out_dir):
+                raise AnalysisError(f"{args.output}: {out_dir} " + ("is not a directory" if os.path.exists(out_dir)
+                                                                     else "does not exist"))
             if not os.access(out_dir, os.W_OK):
                 raise AnalysisError(f"{args.output}: directory {out_dir} is not writable")
+            if os.path.isdir(args.output):
+                raise AnalysisError(f"{args.output}: is a directory, not a profile file to write")
+            if os.path.realpath(args.output) == os.path.realpath(args.run):
+                raise AnalysisError(f"{args.output}: -o is the run file itself (it would be overwritten)")
             run = read_run(args.run)
             prof = profiles_from_run(run, n_blocks=args.n_blocks, y_top=args.y_top)
             write_profile(args.output, prof)

@@ -876,7 +876,8 @@ def build_report(paths: Sequence[str], out_dir: str, msd_window: tuple[float, fl
     entries.sort(key=lambda e: order.get(id(e[0]), len(order)))
     parent = os.path.dirname(os.path.abspath(out_dir))
     if not os.path.isdir(parent):
-        raise AnalysisError(f"{out_dir}: parent directory {parent} does not exist")
+        raise AnalysisError(f"{out_dir}: parent {parent} " + ("is not a directory" if os.path.exists(parent)
+                                                               else "directory does not exist"))
     if os.path.exists(out_dir) and not os.path.isdir(out_dir):
         raise AnalysisError(f"{out_dir}: exists and is not a directory")
     try:

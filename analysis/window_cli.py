@@ -9,6 +9,7 @@ import shlex
 import sys
 
 from .errors import AnalysisError
+from .theory import CLOSURES
 from .window import Point, Search, grid, read_result, write_result
 from .window_figure import window_figure
 from .window_runs import HardRunner, SoftRunner, continuum_exists
@@ -55,12 +56,51 @@ def _check(args) -> None:
     if args.seeds < 1 or args.jobs < 1:
         raise AnalysisError("--seeds and --jobs must be at least 1")
     if args.model == "soft":
-        if args.k is None or not args.k > 0:
-            raise AnalysisError("--model soft needs --k K > 0")
+        if args.k is None or not (args.k > 0 and math.isfinite(args.k)):
+            raise AnalysisError(f"--model soft needs --k K > 0 (finite), got {args.k}")
         if args.hard is None or not os.path.isfile(args.hard):
-            raise AnalysisError("--model soft needs --hard window_hard.json from a hard search")
-    if args.model == "continuum" and not args.holdup > 0:
-        raise AnalysisError(f"--holdup must be > 0, got {args.holdup}")
+            raise AnalysisError("--model soft needs --hard window_hard.json from a hard search"
+                                + (f" (no file {args.hard})" if args.hard is not None else ""))
+    if args.model == "continuum":
+        if not (args.holdup > 0 and math.isfinite(args.holdup)):
+            raise AnalysisError(f"--holdup must be > 0 (finite), got {args.holdup}")
+        unknown = [c for c in args.closures if c not in CLOSURES]
+        if unknown:
+            raise AnalysisError(f"--closures: unknown {', '.join(unknown)} (known: {', '.join(CLOSURES)})")
+    try:
+        shlex.split(args.run_args)
+    except ValueError as exc:
+        raise AnalysisError(f"--run-args {args.run_args!r}: {exc}") from None
+    parent = os.path.dirname(os.path.abspath(args.output))
+    if not os.path.isdir(parent):
+        raise AnalysisError(f"{args.output}: parent {parent} " + ("is not a directory" if os.path.exists(parent)
+                                                                   else "directory does not exist"))
+    if os.path.exists(args.output) and not os.path.isdir(args.output):
+        raise AnalysisError(f"{args.output}: exists and is not a directory")
+
+
+def soft_plan(path: str) -> tuple[list[float], dict[float, str]]:
+    """The soft search's angles (lower edge, centre, upper edge of the hard window) and the
+    steady seed-1 hard run at each angle, from a window_hard.json; AnalysisError if the file is
+    not such a result."""
+    try:
+        hard = read_result(path)
+    except OSError as exc:
+        raise AnalysisError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    except ValueError as exc:  # not JSON, or not UTF-8
+        raise AnalysisError(f"{path}: not a window result (not JSON: {exc})") from None
+    try:
+        lo, hi = float(hard["lower"][1]), float(hard["upper"][0])  # the innermost steady ends
+        files = {float(p["theta"]): str(p["path"]) for p in hard["points"]
+                 if p["cls"] == "steady" and p["seed"] == 1}
+    except (KeyError, IndexError, TypeError, ValueError) as exc:
+        raise AnalysisError(f"{path}: not a window result of `--model hard` ({type(exc).__name__}: "
+                            f"{exc})") from None
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise AnalysisError(f"{path}: the hard window has no bracketed edges")
+    if not files:
+        raise AnalysisError(f"{path}: no steady hard run to warm-start from")
+    return sorted({round(lo, 4), round(0.5 * (lo + hi), 4), round(hi, 4)}), files
 
 
 def _say(msg: str) -> None:
@@ -78,8 +118,10 @@ def runs_dir(output: str, run_args: str) -> str:
 
 def run(args) -> int:
     _check(args)
-    os.makedirs(args.output, exist_ok=True)
     extra = shlex.split(args.run_args)
+    if args.model == "soft":  # every input is read before OUT is made
+        thetas, files = soft_plan(args.hard)
+    os.makedirs(args.output, exist_ok=True)
     js = os.path.join(args.output, f"window_{args.model}.json")
     seeds = list(range(1, args.seeds + 1))
     if args.model == "hard":
@@ -92,14 +134,6 @@ def run(args) -> int:
         res = write_result(js, "hard", "hard (ED)", list(s.points.values()), edges,
                            {"tol": args.tol, "run_args": args.run_args})
     elif args.model == "soft":
-        hard = read_result(args.hard)
-        lo, hi = hard["lower"][1], hard["upper"][0]      # the innermost steady ends of the brackets
-        if not (math.isfinite(lo) and math.isfinite(hi)):
-            raise AnalysisError(f"{args.hard}: the hard window has no bracketed edges")
-        thetas = sorted({round(lo, 4), round(0.5 * (lo + hi), 4), round(hi, 4)})
-        files = {p["theta"]: p["path"] for p in hard["points"] if p["cls"] == "steady" and p["seed"] == 1}
-        if not files:
-            raise AnalysisError(f"{args.hard}: no steady hard run to warm-start from")
         runner = SoftRunner(runs_dir(args.output, args.run_args), args.k, files, extra)
         s = Search(runner, args.jobs, _say)
         s.scan(thetas, seeds[:1], args.jobs)

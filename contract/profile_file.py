@@ -86,7 +86,7 @@ def open_file(path: str | os.PathLike) -> h5py.File:
     """Open a bumpychute HDF5 file for reading; ProfileFileError if absent or not HDF5."""
     p = Path(path)
     if not p.is_file():
-        raise ProfileFileError(f"{p}: no such file")
+        raise ProfileFileError(f"{p}: " + ("is a directory, not a file" if p.is_dir() else "no such file"))
     try:
         return h5py.File(p, "r")
     except OSError as exc:
@@ -97,7 +97,11 @@ def check_version(attrs: dict[str, Any], path: str | os.PathLike) -> None:
     """The root attribute schema_version must be the supported SCHEMA_VERSION."""
     if "schema_version" not in attrs:
         raise ProfileFileError(f"{path}: no schema_version attribute, not a bumpychute file")
-    if int(attrs["schema_version"]) != SCHEMA_VERSION:
+    try:
+        version = int(attrs["schema_version"])
+    except (TypeError, ValueError):
+        raise ProfileFileError(f"{path}: schema_version {attrs['schema_version']!r} is not an integer") from None
+    if version != SCHEMA_VERSION:
         raise ProfileFileError(
             f"{path}: schema_version {attrs['schema_version']} is not the supported {SCHEMA_VERSION}"
         )
@@ -245,6 +249,9 @@ def read_profile(path: str | os.PathLike) -> Profile:
             kind = "a soft run file, not a profile file" if "snapshots" in f else "no /profiles group"
             raise ProfileFileError(f"{path}: {kind}")
         groups: dict[str, ProfileGroup] = {}
+        for name in ("profiles", "profiles/fine", "profiles/coarse", "timeseries", "diffusion"):
+            if name in f and not isinstance(f[name], h5py.Group):
+                raise ProfileFileError(f"{path}: /{name} is not a group")
         if "profiles" in f:
             for name in ("fine", "coarse"):
                 if name in f["profiles"]:
