@@ -5,11 +5,15 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import shlex
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from .closures import CLOSURES, NU_RANDOM_CLOSE, ClosureDomainError, get_closure
-from .profile_io import ProfileFileError, read_particle_base, solution_attrs, write_solution
+from .profile_io import (ProfileFileError, read_particle_base, read_profile, solution_attrs,
+                         write_solution)
 from .continuation import continue_natural, other_branch, reach_theta, solve_branch
 from .solver import DENSE_BRANCH_NU, ChuteProblem, ChuteSolution, NoSteadySolution, solve_chute
 from .wall_bc import BaseConditionError, JohnsonJackson1987, MeasuredBase
@@ -22,8 +26,24 @@ UNITS = ("Units: m = d = g = 1 (lengths in particle diameters d, velocities in s
          "so output heights are in the particle models' coordinates.")
 
 
+DEFAULT_CELLS = 200   # continuum_grid map (grid_map.py): the fewest cells within 0.1 % of 3200 cells
+MAX_CELLS = 100_000   # a dense-enough grid is ~10^3 cells; more only costs memory and time
+
+
+class UsageError(Exception):
+    """A command line argparse rejects: reported as one line, exit 2."""
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse that raises UsageError instead of printing the usage and exiting, so that every
+    bad command line gives exactly one line on stderr (and main() can be called in-process)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        raise UsageError(f"{self.prog}: {message}")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="python -m continuum", description="Kinetic-theory continuum "
+    ap = OneLineParser(prog="python -m continuum", description="Kinetic-theory continuum "
                                  "checker for steady chute flow (Tripathi & Khakhar 2010, Sec. IV). " + UNITS)
     sub = ap.add_subparsers(dest="command", required=True)
     s = sub.add_parser("solve", help="solve the steady fully developed chute", description=(
@@ -52,11 +72,14 @@ def build_parser() -> argparse.ArgumentParser:
                    "root attributes of a hard/soft profile file and the base slip, T (or q_y with "
                    "--use-base-q) from its first coarse strip above the base tops, [1, 2) "
                    "(centre y = 1.5); explicit options override the file")
-    s.add_argument("--specularity", type=float, default=0.3,
+    s.add_argument("--specularity", type=float, default=None,
                    help="johnson-jackson: specularity phi' in (0, 1], default 0.3 (a free parameter)")
+    s.set_defaults(specularity_default=0.3)
     s.add_argument("--e-wall", type=float, help="johnson-jackson: particle-wall restitution, "
                    "default = --e")
-    s.add_argument("--cells", type=int, default=400, help="finite-volume cells, default 400")
+    s.add_argument("--cells", type=int, default=DEFAULT_CELLS, help=f"finite-volume cells, default "
+                   f"{DEFAULT_CELLS} (the continuum_grid map: within 0.1 %% of 3200 cells for every "
+                   f"closure), at least 8, at most {MAX_CELLS}")
     s.add_argument("--branch", choices=("dense", "dilute", "other"), default="dense",
                    help="which steady solution to look for. The label is defined by the densest "
                         "point: dense if max nu >= 0.3, else dilute. dense/dilute: Newton from that "
@@ -84,6 +107,16 @@ def build_parser() -> argparse.ArgumentParser:
                    "residual max|energy imbalance| / max(shear work + dissipation); default 1e-10")
     s.add_argument("-o", "--output", required=True, help="output profile file (.h5)")
     s.add_argument("--plot", metavar="OUT.png", help="also write a PNG of the profiles")
+
+    from . import grid_map, sweep
+    g = sub.add_parser("grid-map", help="error and solve time against the cell count (map file)",
+                       description=grid_map.__doc__ + "\n" + UNITS,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    grid_map.add_arguments(g, DEFAULT_CELLS)
+    w = sub.add_parser("sweep", help="steady solutions over theta x hold-up by continuation (map file)",
+                       description=sweep.__doc__ + "\n" + UNITS,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    sweep.add_arguments(w, DEFAULT_CELLS)
     return ap
 
 
@@ -117,28 +150,88 @@ def input_error(theta: float | None, e: float | None, holdup: float | None) -> s
     return None
 
 
-def _read_initial(path: str) -> tuple:
-    import h5py
-    with h5py.File(path, "r") as f:
-        g = f["profiles/fine"]
-        return g["P"][()], g["T"][()]
+def option_error(args: argparse.Namespace) -> str | None:
+    """The first problem with the other numeric options and their combinations, or None."""
+    for name in ("base_slip", "base_T", "base_q", "specularity", "e_wall", "holdup_step", "tol"):
+        v = getattr(args, name)
+        if v is not None and not math.isfinite(v):
+            return f"--{name.replace('_', '-')} {v} must be finite"
+    if args.base_T is not None and not args.base_T > 0.0:
+        return f"--base-T {args.base_T} is out of range: the wall temperature must be > 0"
+    if args.specularity is not None and not 0.0 < args.specularity <= 1.0:
+        return f"--specularity {args.specularity} is out of range: it must be in (0, 1]"
+    if args.e_wall is not None and not 0.0 < args.e_wall <= 1.0:
+        return f"--e-wall {args.e_wall} is out of range: it must be in (0, 1]"
+    if not args.holdup_step > 0.0:
+        return f"--holdup-step {args.holdup_step} is out of range: it must be > 0"
+    if not 0.0 < args.tol < 1.0:
+        return f"--tol {args.tol} is out of range: it must be in (0, 1)"
+    if args.cells < 8:
+        return f"--cells {args.cells} must be at least 8"
+    if args.cells > MAX_CELLS:
+        return f"--cells {args.cells} is more than {MAX_CELLS}"
+    if args.initial and args.continue_from:
+        return "--initial and --continue-from exclude each other (both give the starting profile)"
+    if args.use_base_q and not args.from_profile:
+        return "--use-base-q needs --from-profile (it takes the heat flux from that file)"
+    if args.base_T is not None and args.base_q is not None:
+        return "--base-T and --base-q exclude each other (the wall gets one condition)"
+    if args.base_bc == "johnson-jackson":
+        given = [o for o, v in (("--base-slip", args.base_slip), ("--base-T", args.base_T),
+                                ("--base-q", args.base_q), ("--from-profile", args.from_profile))
+                 if v is not None]
+        if args.use_base_q:
+            given.append("--use-base-q")
+        if given:
+            return f"{given[0]} is for --base-bc measured, not johnson-jackson"
+    elif args.specularity is not None or args.e_wall is not None:
+        return f"{'--specularity' if args.specularity is not None else '--e-wall'} is for --base-bc johnson-jackson"
+    for opt, path in (("-o", args.output), ("--plot", args.plot)):
+        if path is not None:
+            p = Path(path)
+            if path == "" or p.is_dir():
+                return f"{opt} {path!r} is a directory, not a file name"
+            if not p.resolve().parent.is_dir():
+                return f"{opt}: directory {p.parent} does not exist"
+    if args.plot is not None and Path(args.plot).resolve() == Path(args.output).resolve():
+        return "--plot and -o name the same file"
+    return None
 
 
-def _read_continuum_attrs(path: str) -> dict[str, float]:
-    import h5py
-    with h5py.File(path, "r") as f:
-        if f.attrs.get("model") != "continuum":
-            raise ProfileFileError(f"{path}: not a continuum solution (model = "
-                                   f"{f.attrs.get('model')!r})")
-        return {k: float(f.attrs[k]) for k in ("theta_deg", "holdup", "e")}
+def _read_continuum_attrs(path: str) -> tuple[dict[str, float], tuple]:
+    """theta, hold-up, e and the profile (P, T) of a continuum solution file; ProfileFileError
+    naming the file and the first problem otherwise."""
+    prof = read_profile(path)
+    if prof.attrs.get("model") != "continuum":
+        raise ProfileFileError(f"{path}: not a continuum solution (model = {prof.attrs.get('model')!r})")
+    attrs = {}
+    for k in ("theta_deg", "holdup", "e"):
+        try:
+            attrs[k] = float(prof.attrs[k])
+        except (KeyError, TypeError, ValueError):
+            raise ProfileFileError(f"{path}: root attribute {k} missing or not a number") from None
+    msg = input_error(attrs["theta_deg"], attrs["e"], attrs["holdup"])
+    if msg:
+        raise ProfileFileError(f"{path}: {msg.replace('--', '', 1)}")
+    g = prof.groups["fine"]
+    for k in ("P", "T"):
+        if k not in g.data:
+            raise ProfileFileError(f"{path}: /profiles/fine lacks {k}")
+    P, T = (np.asarray(g.data[k], dtype=float).ravel() for k in ("P", "T"))
+    if P.size < 3 or P.size != T.size:
+        raise ProfileFileError(f"{path}: /profiles/fine holds {P.size} points, need >= 3 of P and T")
+    if not (np.all(np.isfinite(P)) and np.all(np.isfinite(T)) and np.all(P > 0) and np.all(T > 0)):
+        raise ProfileFileError(f"{path}: /profiles/fine P and T must be positive and finite")
+    return attrs, (P, T)
 
 
 def _find_solution(args: argparse.Namespace, problem: ChuteProblem,
-                   source: dict | None) -> ChuteSolution:
-    """The solution the options ask for (raises NoSteadySolution)."""
+                   source: dict | None, start: tuple | None) -> ChuteSolution:
+    """The solution the options ask for (raises NoSteadySolution); `start` is the (P, T) of
+    --continue-from or --initial."""
     if source is not None:
         start_pb = dataclasses.replace(problem, theta_deg=source["theta_deg"], holdup=source["holdup"])
-        sol = solve_chute(start_pb, initial=_read_initial(args.continue_from), tol=args.tol)
+        sol = solve_chute(start_pb, initial=start, tol=args.tol)
         if problem.theta_deg != start_pb.theta_deg:
             sol = reach_theta(dataclasses.replace(start_pb, theta_deg=problem.theta_deg), start_pb,
                               sol, tol=args.tol)[0]
@@ -148,7 +241,7 @@ def _find_solution(args: argparse.Namespace, problem: ChuteProblem,
                                    step=args.holdup_step, tol=args.tol)[0]
         sol.meta["found_by"] = f"continuation from {args.continue_from}"
     elif args.initial:
-        sol = solve_chute(problem, initial=_read_initial(args.initial), tol=args.tol)
+        sol = solve_chute(problem, initial=start, tol=args.tol)
         sol.meta["found_by"] = f"Newton from {args.initial}"
     elif args.branch in ("dense", "dilute"):
         return solve_branch(problem, args.branch, tol=args.tol)
@@ -164,17 +257,19 @@ def _find_solution(args: argparse.Namespace, problem: ChuteProblem,
 
 def run_solve(args: argparse.Namespace) -> int:
     # the options given, first: before any file is read or solver built
-    msg = input_error(args.theta, args.e, args.holdup)
+    msg = input_error(args.theta, args.e, args.holdup) or option_error(args)
     if msg:
         return _fail(msg)
     theta, e, holdup = args.theta, args.e, args.holdup
     slip, T_b, q_b = args.base_slip, args.base_T, args.base_q
-    source = None
+    source = start = None
     if args.continue_from:
-        source = _read_continuum_attrs(args.continue_from)
+        source, start = _read_continuum_attrs(args.continue_from)
         theta = source["theta_deg"] if theta is None else theta
         e = source["e"] if e is None else e
         holdup = source["holdup"] if holdup is None else holdup
+    if args.initial:
+        start = _read_continuum_attrs(args.initial)[1]
     if args.from_profile:
         pbase = read_particle_base(args.from_profile)
         theta = pbase.theta_deg if theta is None else theta
@@ -198,18 +293,18 @@ def run_solve(args: argparse.Namespace) -> int:
             return _fail("--base-bc measured needs --base-slip (or --from-profile)")
         if (T_b is None) == (q_b is None):
             return _fail("--base-bc measured needs exactly one of --base-T and --base-q")
+        for name, v in (("base slip", slip), ("base T", T_b), ("base q_y", q_b)):
+            if v is not None and not math.isfinite(v):
+                return _fail(f"{args.from_profile}: {name} {v} is not finite")
         base = MeasuredBase(slip, T=T_b, q=q_b)
     else:
-        base = JohnsonJackson1987(args.specularity, e if args.e_wall is None else args.e_wall)
-    if args.cells < 8:
-        return _fail("--cells must be at least 8")
+        spec = args.specularity_default if args.specularity is None else args.specularity
+        base = JohnsonJackson1987(spec, e if args.e_wall is None else args.e_wall)
     closure = get_closure(args.closure, e)
     out = Path(args.output)
-    if not out.parent.is_dir() if str(out.parent) else False:
-        return _fail(f"output directory {out.parent} does not exist")
     problem = ChuteProblem(theta, holdup, closure, base, n_cells=args.cells)
     try:
-        sol = _find_solution(args, problem, source)
+        sol = _find_solution(args, problem, source, start)
     except NoSteadySolution as exc:
         return _fail(f"theta = {theta} deg, hold-up {holdup}, {args.closure}: {exc}", EXIT_NO_SOLUTION)
     if sol.nu.max() > NU_RANDOM_CLOSE:
@@ -218,7 +313,12 @@ def run_solve(args: argparse.Namespace) -> int:
     write_solution(out, sol, solution_attrs(sol, theta, e, holdup))
     if args.plot:
         from .plot import plot_solution
-        plot_solution(sol, args.plot, f"{args.closure}, theta = {theta} deg, e = {e}, N_A = {holdup}")
+        try:
+            plot_solution(sol, args.plot, f"{args.closure}, theta = {theta} deg, e = {e}, N_A = {holdup}")
+        except (OSError, ValueError) as exc:   # no half-done pair of outputs
+            out.unlink(missing_ok=True)
+            Path(args.plot).unlink(missing_ok=True)
+            return _fail(f"--plot {args.plot}: {exc}")
     print(f"{out}: {sol.branch} branch (max nu {sol.nu.max():.4f}; dense means max nu >= "
           f"{DENSE_BRANCH_NU}), found by {sol.meta.get('found_by', 'Newton')}")
     print(f"{out}: {sol.branch} branch, residual {sol.residual:.2e} after {sol.iterations} Newton "
@@ -227,11 +327,76 @@ def run_solve(args: argparse.Namespace) -> int:
     return 0
 
 
+def _command_line(argv: list[str] | None) -> str:
+    words = sys.argv[1:] if argv is None else argv
+    return "python -m continuum " + " ".join(shlex.quote(w) for w in words)
+
+
+def _output_dir(path: str) -> str | None:
+    p = Path(path)
+    if path == "":
+        return "-o must name a directory"
+    if p.exists() and not p.is_dir():
+        return f"-o {path}: exists and is not a directory"
+    if not p.resolve().parent.is_dir():
+        return f"-o {path}: parent directory {p.parent} does not exist"
+    return None
+
+
+def run_grid_map(args: argparse.Namespace, argv: list[str] | None) -> int:
+    from . import grid_map
+    msg = grid_map.check_arguments(args) or _output_dir(args.output_dir)
+    if msg:
+        return _fail(msg)
+    m = grid_map.build_map(args.closures, args.cells, args.ref_cells, args.theta, args.holdup, args.e,
+                           grid_map.base_from_args(args), args.repeats, args.bound,
+                           args.default_cells, _command_line(argv), Path(args.output_dir), args.dy,
+                           log=lambda s: print(s, file=sys.stderr, flush=True))
+    print(f"{args.output_dir}/continuum_grid.json: {m['choice']}")
+    return 0
+
+
+def run_sweep(args: argparse.Namespace, argv: list[str] | None) -> int:
+    from . import sweep
+    msg = sweep.check_arguments(args) or _output_dir(args.output_dir)
+    if msg:
+        return _fail(msg)
+    thetas = sweep.grid_values(args.theta[0], args.theta[1], args.dtheta)
+    holdups = sweep.grid_values(args.holdup[0], args.holdup[1], args.dholdup)
+    m = sweep.build_map(args.closures, thetas, holdups, args.e, sweep.base_from_args(args), args.cells,
+                        _command_line(argv), Path(args.output_dir),
+                        log=lambda s: print(s, file=sys.stderr, flush=True))
+    print(f"{args.output_dir}/continuum_sweep.json: " + "; ".join(m["findings"][-1:]))
+    return 0
+
+
+def _check_types(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """argparse turns an option value of "--" (e.g. --theta=--) into [] without calling its type;
+    every single-valued number option must hold a number (or its None default)."""
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    for action in sub.choices[args.command]._actions:
+        if action.type in (float, int) and action.nargs is None:
+            v = getattr(args, action.dest, None)
+            if v is not None and not isinstance(v, (float, int)):
+                raise UsageError(f"{parser.prog} {args.command}: argument {action.option_strings[-1]}: "
+                                 f"expected a number, not {v!r}")
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        _check_types(parser, args)
+    except UsageError as exc:
+        print(f"continuum: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     try:
         if args.command == "solve":
             return run_solve(args)
+        if args.command == "grid-map":
+            return run_grid_map(args, argv)
+        if args.command == "sweep":
+            return run_sweep(args, argv)
     except (ClosureDomainError, BaseConditionError, ProfileFileError, ValueError, OSError, KeyError) as exc:
-        return _fail(str(exc))
+        return _fail(" ".join(str(exc).split()))
     return _fail(f"unknown command {args.command}")
