@@ -34,6 +34,7 @@
 
 enum { GEO_CHUTE = 0, GEO_BOX = 1 };
 enum { TC_PARTICLE = 0, TC_PAIR = 1 };
+enum { BOX_FLUID = 0, BOX_FCC = 1 };   /* --box-start above nu = 0.25 */
 enum { EXIT_OK = 0, EXIT_BADINPUT = 2, EXIT_COLLAPSE = 3, EXIT_FAILURE_RUN = 4, EXIT_SIGNAL = 5 };
 
 typedef struct Params {
@@ -50,6 +51,7 @@ typedef struct Params {
     int geometry;
     int n;
     double nu;
+    int box_start;             /* BOX_FLUID: random centres pushed apart; BOX_FCC: fcc lattice */
     double checkpoint_every;
     double collapse_rate;      /* events per particle per unit time that count as collapse */
     double max_tc_fraction;    /* forced-elastic share of collisions that counts as collapse */

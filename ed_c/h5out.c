@@ -337,7 +337,8 @@ static int write_attrs(hid_t f, Run *R)
     if (P->geometry == GEO_CHUTE) rc |= attr_i(f, "cell_rows", S->nc[1]);
     if (S->M.n_seen > 0) rc |= attr_d(f, "fraction_above_y_top", (double)S->M.n_above / S->M.n_seen);
     if (P->geometry == GEO_BOX) {
-        rc |= attr_i(f, "n", S->N) | attr_d(f, "nu", P->nu) | attr_d(f, "box_side", S->L[0]);
+        rc |= attr_i(f, "n", S->N) | attr_d(f, "nu", P->nu) | attr_d(f, "box_side", S->L[0])
+            | attr_s(f, "box_start", P->nu <= 0.25 ? "random" : P->box_start == BOX_FCC ? "fcc" : "fluid");
         const Meas *M = &S->M;
         double V = S->L[0] * S->L[1] * S->L[2], win = S->t - P->t_avg_start;
         if (M->box_ns > 0 && win > 0) {
@@ -426,9 +427,40 @@ int h5_flush(Run *R, char *err, size_t errlen)
 }
 
 /* resume: drop rows written after the checkpoint */
+/* rows in a dataset of rank <= 2 (-1 if it is missing or not a dataset) */
+static int64_t ds_rows(hid_t loc, const char *name, hsize_t *cols)
+{
+    if (H5Lexists(loc, name, H5P_DEFAULT) <= 0) return -1;
+    hid_t d = H5Dopen2(loc, name, H5P_DEFAULT);      /* fails on a group */
+    if (d < 0) return -1;
+    hid_t sp = H5Dget_space(d);
+    hsize_t dims[2] = {0, 0};
+    int rk = H5Sget_simple_extent_ndims(sp);
+    if (rk >= 1 && rk <= 2) H5Sget_simple_extent_dims(sp, dims, NULL);
+    H5Sclose(sp); H5Dclose(d);
+    if (cols) *cols = rk == 2 ? dims[1] : 1;
+    return rk >= 1 && rk <= 2 ? (int64_t)dims[0] : -1;
+}
+/* 1 if the out file holds the datasets its checkpoint will truncate, with at least its rows */
+static int h5_resumable(const Run *R)
+{
+    hid_t f = H5Fopen(R->S.P.out, H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (f < 0) return 0;
+    static const char *nm[7] = {"timeseries/t", "timeseries/ke_per_particle", "timeseries/T", "timeseries/collisions",
+                                "timeseries/tc_elastic", "timeseries/vx_mean", "diffusion/t"};
+    int ok = H5Lexists(f, "timeseries", H5P_DEFAULT) > 0 && H5Lexists(f, "diffusion", H5P_DEFAULT) > 0;
+    for (int c = 0; c < 7 && ok; c++) ok = ds_rows(f, nm[c], NULL) >= (c < 6 ? R->ts_rows : R->df_frames);
+    hsize_t cols = 0;
+    if (ok) ok = ds_rows(f, "diffusion/y", &cols) >= R->df_frames && cols == (hsize_t)R->S.N;
+    H5Fclose(f);
+    return ok;
+}
+
 int h5_truncate(Run *R, char *err, size_t errlen)
 {
     h5_quiet();
+    /* looked at read-only first, so a file that cannot be resumed is left exactly as it was */
+    if (!h5_resumable(R)) { snprintf(err, errlen, "%s cannot be resumed: not the run file of its checkpoint (missing, unreadable or too short)", R->S.P.out); return -1; }
     hid_t f = H5Fopen(R->S.P.out, H5F_ACC_RDWR, H5P_DEFAULT);
     if (f < 0) { snprintf(err, errlen, "cannot open %s to resume (missing or unreadable)", R->S.P.out); return -1; }
     int rc = 0;

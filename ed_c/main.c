@@ -82,8 +82,11 @@ static const char *HELP =
 "  --tc-mode particle|pair particle (Luding-McNamara, default): a collision is elastic if either\n"
 "                          partner collided less than t_c ago; pair: if the same pair did\n"
 "  --n N                   box: number of spheres [1372]\n"
-"  --nu NU                 box: solids fraction, 0 < nu < 0.7 [0.3]; random start for nu <= 0.25,\n"
-"                          fcc lattice left to melt above; Maxwellian velocities at T = 1\n"
+"  --nu NU                 box: solids fraction, 0 < nu < 0.7 [0.3]; random insertion for\n"
+"                          nu <= 0.25, above as --box-start; Maxwellian velocities at T = 1\n"
+"  --box-start fluid|fcc   box above nu = 0.25: fluid (default: random centres pushed apart, a\n"
+"                          fluid also above freezing, nu 0.494) or fcc (a lattice, which melts\n"
+"                          below nu ~ 0.49 and stays a crystal at 0.5)\n"
 "  --checkpoint-every T    checkpoint and file flush interval in simulated time [10]\n"
 "  --collapse-rate R       stop as inelastic collapse when events per particle per unit time\n"
 "                          exceed R over a window of 2^20 events [1e5], or after 10^5\n"
@@ -102,7 +105,7 @@ static const char *HELP =
 enum { O_OUT = 1, O_OVERWRITE, O_THETA, O_THETA_START, O_T_START, O_E, O_LAYERS, O_LX, O_LZ, O_SEED,
        O_T_AVG, O_T_END, O_DT_SERIES, O_DT_SAMPLE, O_NBLOCKS, O_YTOP, O_TC, O_TC_MODE, O_GEOM, O_N,
        O_NU, O_CKPT, O_COLLAPSE, O_MAXTC, O_RESUME, O_QUIET, O_HELP,
-       O_SPINKE, O_INIT, O_UNTIL, O_TMAX, O_BLOCK, O_SWIN, O_STOL, O_SZ, O_COUNT };
+       O_SPINKE, O_INIT, O_UNTIL, O_TMAX, O_BLOCK, O_SWIN, O_STOL, O_SZ, O_BOXSTART, O_COUNT };
 
 static double parse_d(const char *opt, const char *s)
 {
@@ -387,7 +390,8 @@ int main(int argc, char **argv)
         {"spin-up-ke", required_argument, 0, O_SPINKE}, {"init", required_argument, 0, O_INIT},
         {"until-steady", no_argument, 0, O_UNTIL}, {"t-max", required_argument, 0, O_TMAX},
         {"block-length", required_argument, 0, O_BLOCK}, {"steady-window", required_argument, 0, O_SWIN},
-        {"steady-tol", required_argument, 0, O_STOL}, {"steady-z", required_argument, 0, O_SZ}, {0, 0, 0, 0}};
+        {"steady-tol", required_argument, 0, O_STOL}, {"steady-z", required_argument, 0, O_SZ},
+        {"box-start", required_argument, 0, O_BOXSTART}, {0, 0, 0, 0}};
     opterr = 0;
     int c, li;
     while ((c = getopt_long(argc, argv, "", opts, &li)) != -1) {
@@ -446,6 +450,11 @@ int main(int argc, char **argv)
         case O_SWIN: P.steady_window = parse_d(nm, optarg); break;
         case O_STOL: P.steady_tol = parse_d(nm, optarg); break;
         case O_SZ: P.steady_z = parse_d(nm, optarg); break;
+        case O_BOXSTART:
+            if (!strcmp(optarg, "fluid")) P.box_start = BOX_FLUID;
+            else if (!strcmp(optarg, "fcc")) P.box_start = BOX_FCC;
+            else die(EXIT_BADINPUT, "--box-start must be fluid or fcc, got '%s'", optarg);
+            break;
         }
     }
     if (optind < argc) die(EXIT_BADINPUT, "unexpected argument '%s' (see --help)", argv[optind]);
@@ -457,6 +466,7 @@ int main(int argc, char **argv)
     if (P.init[0] && (given[O_SPINKE] || given[O_T_START] || given[O_THETA_START]))
         die(EXIT_BADINPUT, "--init starts at --theta with no spin-up: drop --spin-up-ke, --t-start and --theta-start");
     if (P.init[0] && P.geometry != GEO_CHUTE) die(EXIT_BADINPUT, "--init needs the chute geometry");
+    if (given[O_BOXSTART] && P.geometry != GEO_BOX) die(EXIT_BADINPUT, "--box-start needs --geometry box");
     if (P.init[0] && !P.resume) { P.t_start = 0.0; P.theta_start = P.theta; P.spin_up_ke = 0.0; }   /* no spin-up (docs 4.2) */
     if (P.until_steady && !P.resume) { P.t_avg_start = 0.0; P.t_end = P.n_blocks * P.block_length; }   /* placeholders until the window opens */
 
@@ -486,7 +496,7 @@ int main(int argc, char **argv)
         SAME(O_TC_MODE, tc_mode, "tc-mode"); SAME(O_GEOM, geometry, "geometry"); SAME(O_N, n, "n");
         SAME(O_NU, nu, "nu"); SAME(O_CKPT, checkpoint_every, "checkpoint-every"); SAME(O_COLLAPSE, collapse_rate, "collapse-rate"); SAME(O_MAXTC, max_tc_fraction, "max-tc-fraction");
         SAME(O_SPINKE, spin_up_ke, "spin-up-ke"); SAME(O_TMAX, t_max, "t-max"); SAME(O_BLOCK, block_length, "block-length");
-        SAME(O_SWIN, steady_window, "steady-window"); SAME(O_STOL, steady_tol, "steady-tol"); SAME(O_SZ, steady_z, "steady-z");
+        SAME(O_SWIN, steady_window, "steady-window"); SAME(O_STOL, steady_tol, "steady-tol"); SAME(O_SZ, steady_z, "steady-z"); SAME(O_BOXSTART, box_start, "box-start");
         if (given[O_UNTIL] && !Pc.until_steady) die(EXIT_BADINPUT, "--until-steady differs from the checkpoint being resumed");
         if (given[O_INIT] && strcmp(P.init, Pc.init)) die(EXIT_BADINPUT, "--init differs from the checkpoint being resumed");
         memcpy(Pc.out, P.out, sizeof P.out);
@@ -539,6 +549,7 @@ int main(int argc, char **argv)
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
+    sa.sa_flags = SA_RESTART;      /* a signal during a flush must not fail its writes (EINTR) */
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
 

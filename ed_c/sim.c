@@ -6,6 +6,7 @@
 #include "cells.h"
 #include "collide.h"
 #include "rng.h"
+#include "box_start.h"
 #include <stdlib.h>
 #include <string.h>
 #include <stdio.h>
@@ -341,7 +342,10 @@ int sim_init(Sim *S, const Params *P, char *err, size_t errlen)
                     if (ok) { for (int a = 0; a < 3; a++) S->x[3*i+a] = p[a]; break; }
                 }
             }
-        } else {                             /* fcc lattice, left to melt */
+        } else if (P->box_start == BOX_FLUID) {   /* random centres pushed apart: a fluid, also above freezing */
+            int sw = box_fluid_start(S->x, N, Lb, &rng, 100000);
+            if (sw < 0) { snprintf(err, errlen, "--nu %g: could not place %d spheres without overlaps (fluid start)", P->nu, N); return -1; }
+        } else {                             /* fcc lattice, left to melt (it does not at nu >= 0.5) */
             int k = (int)ceil(cbrt(N / 4.0) - 1e-9);
             while (4 * k * k * k < N) k++;
             double a0 = Lb / k;

@@ -169,6 +169,30 @@ def test_box_mode(exe, tmp_path):
         assert f.attrs["collisions_per_particle_per_time"] > 0
 
 
+def box_z(path) -> tuple[float, float, str]:
+    """Compressibility factor Z = P/(nT) of a box file, Carnahan-Starling's Z at its nu, its start."""
+    with h5py.File(path, "r") as f:
+        nu, T, P, start = f.attrs["nu"], f.attrs["temperature"], f.attrs["pressure"], f.attrs["box_start"]
+    z_cs = (1 + nu + nu**2 - nu**3) / (1 - nu) ** 3
+    return P / (6 * nu / np.pi * T), z_cs, start.decode() if isinstance(start, bytes) else start
+
+
+def test_box_at_nu_0_5_is_a_fluid(exe, tmp_path):
+    """Above the freezing point (nu_f = 0.494) an fcc start stays a crystal (Z = 9.5 at 0.5, N = 500),
+    so the box starts from random centres pushed apart (ed_c/box_start.c).  Measured (N = 500,
+    t in [5, 25], seeds 1, 2): Z = 13.09, 13.15 against Carnahan-Starling's 13.0 (+0.7 %, +1.2 %;
+    CS is within ~1 % of the fluid there, and N = 500 adds ~+0.5 %); fcc: Z = 9.50 (-27 %)."""
+    args = ["--geometry", "box", "--n", "500", "--nu", "0.5", "--e", "1", "--t-avg-start", "5",
+            "--t-end", "25", "--dt-sample", "1", "--n-blocks", "4", "--quiet"]
+    fluid, fcc = tmp_path / "fluid.h5", tmp_path / "fcc.h5"
+    assert run(exe, ["--out", str(fluid)] + args).returncode == 0
+    assert run(exe, ["--out", str(fcc), "--box-start", "fcc"] + args).returncode == 0
+    z, z_cs, start = box_z(fluid)
+    assert start == "fluid" and z == pytest.approx(z_cs, rel=0.03)
+    z, _, start = box_z(fcc)
+    assert start == "fcc" and z < 0.85 * z_cs                   # the crystal's pressure, far below
+
+
 def test_collapse_stops_with_valid_file(exe, tmp_path):
     out = tmp_path / "c.h5"
     r = run(exe, ["--out", str(out), "--layers", "4", "--theta", "0", "--theta-start", "0",
