@@ -92,7 +92,7 @@ MISSING = [[], ["--out"], ["--k"], ["--init"], ["--theta"], ["--out", ""], ["--i
 INIT_FILES = ["missing", "dir", "empty", "text", "truncated", "foreign", "no_final_state",
               "final_state_dataset", "no_vel", "pos_2d", "vel_shape", "nonfinite", "no_attr_t",
               "lx_text", "other_lx", "other_n_flow", "above_top", "below_base", "version_1",
-              "no_version", "version_text", "strings", "pos_1d"]
+              "version_text", "strings", "pos_1d"]  # no schema_version is fine (section 4.2)
 RESUME_FILES = ["missing", "dir", "empty", "text", "truncated", "foreign", "hard", "no_attr_k",
                 "theta_text", "no_checkpoint", "version_1", "no_version", "checkpoint_only"]
 
@@ -156,7 +156,7 @@ def build_files(d: Path) -> dict[str, dict[str, Path]]:
         "lx_text": dict(attrs={"lx": "five"}), "other_lx": dict(attrs={"lx": 6}),
         "other_n_flow": dict(pos=good[:-1], vel=np.zeros((n - 1, 3))),
         "above_top": dict(pos=good + [0.0, 1e3, 0.0]), "below_base": dict(pos=good - [0.0, 5.0, 0.0]),
-        "version_1": dict(root={"schema_version": 1}), "no_version": dict(root={"schema_version": None}),
+        "version_1": dict(root={"schema_version": 1}),
         "version_text": dict(root={"schema_version": "two"}),
         "strings": dict(pos=np.array([["a", "b", "c"]] * n, dtype="S1"), vel=np.zeros((n, 3))),
         "pos_1d": dict(pos=np.zeros(n), vel=np.zeros(n)),
@@ -316,6 +316,9 @@ def test_the_good_inputs_are_accepted(files, tmp_path):
     """The files the cases break are themselves good: a bad case fails for its one defect."""
     ns, s = chute.prepare([*SCENE, "--init", str(files["init"]["good"]), "--out", str(tmp_path / "a.h5")])
     assert s.n_flow == N_FLOW and ns.init == str(files["init"]["good"])
+    no_version = tmp_path / "no_version.h5"  # --init reads /final_state of any file (section 4.2)
+    _state_file(no_version, root={"schema_version": None})
+    assert chute.prepare([*SCENE, "--init", str(no_version), "--out", str(tmp_path / "b.h5")])[1].n_flow == N_FLOW
     out = tmp_path / "r.h5"
     _run_file(out)
     Path(chute.checkpoint_path(str(out))).write_bytes(b"checkpoint")
@@ -338,11 +341,18 @@ def test_bad_input_in_process(case, files, tmp_path, capsys):
     assert listing(work) == before  # nothing written, nothing left behind, nothing changed
 
 
+# YADE's launcher parses abbreviations of its own options (--threads, --test) wherever they
+# stand, before chute.py sees argv; its usage + error are YADE's, not chute.py's
+YADE_OWN = {"--t", "--te", "--th", "--thr"}
+
+
 def yade_sample() -> list:
     """N_YADE cases for the real script, one per family where possible (seeded)."""
     r = random.Random(SEED + 1)
     by_family: dict[str, list] = {}
     for c in CASES:
+        if YADE_OWN.intersection(c[1]):
+            continue
         by_family.setdefault(c[0].split(":")[0].split("-")[0], []).append(c)
     pick = [r.choice(v) for _, v in sorted(by_family.items())]
     named = {c[0]: c for c in CASES}

@@ -500,8 +500,11 @@ def _one_line(ex: BaseException) -> str:
     return " ".join(str(ex).split()) or type(ex).__name__
 
 
-def version_problem(attrs: dict, path: str) -> str:
-    """'' if the root attributes carry the supported schema_version, else what is wrong."""
+def version_problem(attrs: dict, path: str, required: bool = True) -> str:
+    """'' if the root attributes carry the supported schema_version (or none, if not
+    `required`), else what is wrong."""
+    if not required and "schema_version" not in attrs:
+        return ""
     try:
         check_version(attrs, path)
     except ProfileFileError as ex:
@@ -514,7 +517,9 @@ def version_problem(attrs: dict, path: str) -> str:
 def read_init(ns, n_flow: int, y_max: float):
     """--init FILE: its /final_state, checked against this run's scene (exit 2 otherwise)."""
     try:
-        bad_version = version_problem(run_file.read_attrs(ns.init), ns.init)
+        # section 4.2 takes /final_state of any file; only a version that says it is another
+        # layout is refused
+        bad_version = version_problem(run_file.read_attrs(ns.init), ns.init, required=False)
         kind = run_file.kind_of(ns.init, "final_state")
     except OSError as ex:
         run_options.fail(f"--init: {ns.init}: cannot be read as HDF5 ({_one_line(ex)})")
