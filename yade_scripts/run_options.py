@@ -120,14 +120,15 @@ def build_parser() -> argparse.ArgumentParser:
     a("--e", type=float, default=0.9, help="restitution coefficient of a pair collision (sets gamma, Eq. 10)")
     a("--k", type=float, default=2e6, help="normal stiffness, mg/d")
     a("--dt-divisor", type=float, default=70.0, help="dt = t_col / divisor (t_col from Eq. 8)")
-    a("--layers", type=int, default=12, help="initial lattice layers of flowing spheres")
+    a("--layers", type=int, default=12,
+      help=f"initial lattice layers of flowing spheres (lx * lz * layers <= {MAX_FLOWING_SPHERES:.0e})")
     a("--lx", type=int, default=10, help="periodic cell length in x (flow), d")
     a("--lz", type=int, default=10, help="periodic cell length in z (neutral), d")
-    a("--seed", type=int, default=1, help="seed of the initial Gaussian velocities (numpy PCG64)")
+    a("--seed", type=int, default=1, help="seed of the initial Gaussian velocities (numpy PCG64), >= 0")
     a("--init", type=str, default=None, metavar="FILE",
       help="start from /final_state of FILE (a hard or soft run file or a soft profile file with "
            "the same lx, lz and number of flowing spheres): t = 0 at --theta, no spin-up "
-           "(excludes --spin-up-ke, --t-start, --theta-start)")
+           "(excludes --spin-up-ke, --t-start, --theta-start and --resume)")
     a("--t-avg-start", type=float, default=None,
       help=f"start of the averaging window (snapshots), sqrt(d/g) (default: {DEFAULT_T_AVG_START:g})")
     a("--t-end", type=float, default=None, help=f"end of the run, sqrt(d/g) (default: {DEFAULT_T_END:g})")
