@@ -397,6 +397,8 @@ def main(argv: list[str] | None = None) -> int:
             return run_grid_map(args, argv)
         if args.command == "sweep":
             return run_sweep(args, argv)
+    except NoSteadySolution as exc:
+        return _fail(" ".join(str(exc).split()), EXIT_NO_SOLUTION)
     except (ClosureDomainError, BaseConditionError, ProfileFileError, ValueError, OSError, KeyError) as exc:
         return _fail(" ".join(str(exc).split()))
     return _fail(f"unknown command {args.command}")

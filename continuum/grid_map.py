@@ -145,7 +145,12 @@ def closure_rows(closure: str, make_problem, cells: Sequence[int], ref_cells: in
             notes[n] = f"no solution: {exc}"
         if log:
             log(f"grid-map: {closure} {n} cells: {times.get(n, (math.nan,))[0]:.3f} s")
-    ref, t_ref, how, tol_used = reference_solve(make_problem(closure, ref_cells), prev, ref_tol)
+    try:
+        ref, t_ref, how, tol_used = reference_solve(make_problem(closure, ref_cells), prev, ref_tol)
+    except NoSteadySolution as exc:
+        return [GridRow(closure, n, times.get(n, (math.nan,))[0], sols[n].iterations if n in sols else 0,
+                        None, f"no reference solution at {ref_cells} cells: {exc}")
+                for n in sorted(set(cells) | {ref_cells})]
     rows = []
     for n in sorted(set(cells) - {ref_cells}):
         if n not in sols:

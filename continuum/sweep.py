@@ -42,7 +42,7 @@ from numpy.typing import NDArray
 from scipy.linalg import lu_factor, lu_solve
 
 from .closures import CLOSURES, NU_RANDOM_CLOSE, get_closure
-from .continuation import NU_MAX_MARGIN, RUNAWAY_T, TRIAL_ITER
+from .continuation import NU_MAX_MARGIN, RUNAWAY_T
 from .grid_map import describe_base, load_average, measured, save_figure, write_map
 from .newton import banded_jacobian
 from .solver import (ChuteDiscretisation, ChuteProblem, NoSteadySolution, assemble_solution,
@@ -53,6 +53,7 @@ Array = NDArray[np.float64]
 Params = tuple[float, float]                 # (theta in degrees, hold-up N_A in d^-2)
 OUTCOMES = ("solution", "nu_beyond_range", "turning_point", "nu_limit", "runaway", "diverged")
 REFUSAL_PRIORITY = ("turning_point", "nu_limit", "runaway", "diverged")
+DIRECT_ITER = 12     # Newton steps of a direct start; converged ones from the guesses take 5-11
 
 
 class Stop(Exception):
@@ -100,7 +101,7 @@ def newton_solve(F: Callable[[Array], Array], J: Callable[[Array], Array], u0: A
         if big > max_step:
             du *= max_step / big
         l2, lam = float(np.linalg.norm(f)), 1.0
-        while lam > 1e-4:
+        while lam > 1.0 / 64:
             try:
                 ft = F(u + lam * du)
                 if np.all(np.isfinite(ft)) and float(np.linalg.norm(ft)) < (1.0 - 1e-4 * lam) * l2:
@@ -133,10 +134,48 @@ def _weights(n: int) -> Array:
 
 
 def follow(F: Callable[[Array, float], Array], J: Callable[[Array, float], Array], u0: Array,
-           ds: float = 0.5, ds_min: float = 1.0 / 64, ds_max: float = 1.0, tol: float = 1e-10,
-           max_steps: int = 40, monitor: Callable[[Array, float], None] | None = None,
-           h_s: float = 1e-6) -> LegResult:
-    """Pseudo-arclength continuation of F(u, s) = 0 from a converged u0 at s = 0 to s = 1.
+           ds: float = 0.5, ds_min: float = 1.0 / 16, tol: float = 1e-10,
+           monitor: Callable[[Array, float], None] | None = None, arc_steps: int = 10,
+           newton_iter: int = 8) -> LegResult:
+    """Continuation of F(u, s) = 0 from a converged u0 at s = 0 to s = 1.
+
+    First natural-parameter steps in s (secant predictor, Newton at fixed s; halved on failure
+    down to ds_min): cheap, because F is evaluated at few distinct s. Where they stall, the rest
+    of the way is pseudo-arclength (`arclength`) from the last converged point, which passes the
+    place where natural steps fail unless the curve folds back there (then "turning_point").
+    The monitor (raising Stop) sees every converged point."""
+    u, s, h = np.array(u0, dtype=float), 0.0, ds
+    slope = np.zeros_like(u)
+    steps = 0
+    while s < 1.0:
+        s1 = min(1.0, s + h)
+        r = newton_solve(lambda v: F(v, s1), lambda v: J(v, s1), u + (s1 - s) * slope, tol=tol,
+                         max_iter=newton_iter)
+        if not r.converged:
+            h *= 0.5
+            if h < ds_min:
+                break
+            continue
+        try:
+            if monitor:
+                monitor(r.u, s1)
+        except Stop as st:
+            return LegResult(False, None, s, st.category, st.detail, steps)
+        slope = (r.u - u) / (s1 - s)
+        u, s, h = r.u, s1, min(1.5 * h, 1.0)
+        steps += 1
+    if s >= 1.0:
+        return LegResult(True, u, 1.0, steps=steps)
+    leg = arclength(F, J, u, s, tol=tol, monitor=monitor, max_steps=arc_steps)
+    leg.steps += steps
+    return leg
+
+
+def arclength(F: Callable[[Array, float], Array], J: Callable[[Array, float], Array], u0: Array,
+              s0: float = 0.0, ds: float = 0.1, ds_min: float = 1.0 / 256, ds_max: float = 0.5,
+              tol: float = 1e-10, max_steps: int = 40,
+              monitor: Callable[[Array, float], None] | None = None, h_s: float = 1e-6) -> LegResult:
+    """Pseudo-arclength continuation of F(u, s) = 0 from a converged (u0, s0) towards s = 1.
 
     x = (u, s); tangent t from A t = e_last, A = [[J, dF/ds], [t_prev^T W]], normalised in the
     W-norm; corrector: chord Newton on [F(u, s); t^T W (x - x_pred)] = 0 with A (row t^T W)
@@ -163,13 +202,13 @@ def follow(F: Callable[[Array, float], Array], J: Callable[[Array, float], Array
         A[n] = t * w
         return t, lu_factor(A)
 
-    x = np.concatenate([u0, [0.0]])
+    x = np.concatenate([u0, [s0]])
     prev = np.zeros(n + 1)
     prev[-1] = 1.0
     try:
-        t, lu = tangent(u0, 0.0, prev)
+        t, lu = tangent(u0, s0, prev)
     except (ValueError, np.linalg.LinAlgError) as exc:
-        return LegResult(False, None, 0.0, "diverged", f"no tangent at the start ({exc})")
+        return LegResult(False, None, s0, "diverged", f"no tangent at s = {s0:.3f} ({exc})")
     domain = False
     steps = 0
     while steps < max_steps:
@@ -218,8 +257,8 @@ def follow(F: Callable[[Array, float], Array], J: Callable[[Array, float], Array
                              f"the solution curve folds back at s = {xc[-1]:.3f}", steps)
         x, t, lu = xc, t_new, lu_new
         ds = min(ds * 1.5, ds_max)
-    return LegResult(False, None, float(x[-1]), "diverged", f"{max_steps} steps without reaching s = 1",
-                     steps)
+    return LegResult(False, None, float(x[-1]), "diverged",
+                     f"{max_steps} arclength steps without reaching s = 1 (at s = {x[-1]:.3f})", steps)
 
 
 def _correct(F, lu: tuple, xp: Array, t: Array, w: Array, tol: float,
@@ -300,7 +339,7 @@ class ChuteFamily:
     def direct(self, p: Params, branch: str) -> Array:
         """Newton from the branch's initial guess (raises NoSteadySolution)."""
         pb = self.problem(p)
-        sol = solve_chute(pb, branch=branch, tol=self.tol, max_iter=TRIAL_ITER)
+        sol = solve_chute(pb, branch=branch, tol=self.tol, max_iter=DIRECT_ITER)
         return state_from_profile(pb, sol.P, sol.T, P_cells=self.disc(p).P)
 
     def monitor(self, p0: Params, p1: Params) -> Callable[[Array, float], None]:
@@ -382,6 +421,7 @@ def sweep_closure(family: ChuteFamily, thetas: Sequence[float], holdups: Sequenc
              for p in [(float(t), float(h))]}
     res = {p: PointResult(*p) for p in pts}
     states: dict[Params, Array] = {}
+    n_legs = [0]
 
     def neighbours(p: Params) -> list[Params]:
         i, j = index[p]
@@ -407,6 +447,7 @@ def sweep_closure(family: ChuteFamily, thetas: Sequence[float], holdups: Sequenc
                     continue
                 F, J = family.leg(q, r, states[q])
                 leg = follow(F, J, states[q], tol=family.tol, monitor=family.monitor(q, r))
+                n_legs[0] += 1
                 if leg.ok:
                     accept(r, leg.u, f"continuation from theta = {q[0]:g}, N_A = {q[1]:g}")
                     todo.append(r)
