@@ -104,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
             from .report import build_report
 
             lo, hi = args.msd_fit_window
-            if not 0 <= lo < hi:
+            if not (0 <= lo < hi and math.isfinite(hi)):
                 raise AnalysisError(f"--msd-fit-window {lo} {hi}: need 0 ≤ T_MIN < T_MAX")
             if args.steady_tol is not None:
                 raise AnalysisError("--steady-tol is no longer an option of report: Fig. 4 shows the steady "

@@ -302,9 +302,13 @@ def generate(seed: int = SEED, n: int = N_CASES) -> list[tuple[str, list[str]]]:
         tries += 1
         c = r.choice(families)()
         cases.setdefault(tuple(c[1]), c)
+    for c in PINNED:  # ones the draws may miss
+        cases.setdefault(tuple(c[1]), c)
     return list(cases.values())
 
 
+PINNED = [("nonfinite", ["report", "{prof:good}", "-o", "{OUT}", "--msd-fit-window", "1", "inf"]),
+          ("nonfinite", ["report", "{prof:good}", "-o", "{OUT}", "--msd-fit-window", "1", "1e999"])]
 CASES = generate()
 
 
