@@ -2,7 +2,7 @@
 PY := .venv/bin/python
 SETUP_STAMP := .venv/.setup-done
 
-.PHONY: setup build test test-c test-py demo bench bench-hard bench-soft bench-continuum study study-quick clean
+.PHONY: setup build test test-c test-py demo accuracy bench bench-hard bench-soft bench-continuum study study-quick clean
 
 setup: $(SETUP_STAMP)
 $(SETUP_STAMP): tools/setup.sh
@@ -22,6 +22,11 @@ test-py: build
 
 demo: build
 	@bash tools/demo.sh
+
+# The cheap accuracy and stability maps (issue 10, docs/accuracy-maps.md) and their report
+# section: about an hour on 2 cores; finished runs are reused.
+accuracy: build
+	@bash tools/accuracy.sh
 
 bench: bench-hard bench-soft bench-continuum
 

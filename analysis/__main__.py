@@ -51,6 +51,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--accuracy", nargs="+", metavar="MAP", default=None,
                     help="map files of `python -m analysis accuracy` (JSON, or directories holding them): adds "
                     "the section 'Accuracy and stability maps'")
+    rp.add_argument("--thick", nargs="+", metavar="PROF", default=None,
+                    help="soft profile files of thick layers (Sec. VI: H = 15 d, 20 d): adds the section "
+                    "'thick layers' (profiles, the density bump near y = 10, closures at ν > 0.5)")
     rp.add_argument("--browser-check", action="store_true",
                     help="open the finished report in headless Chromium: check that every figure loads and "
                     "every local link resolves, and keep REPORT_DIR/screenshot.png of the first screen")
@@ -111,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
                                     "verdict each run file records (docs/data-format.md §4.3; the tolerance "
                                     "is the run's own --steady-tol, recorded as steady_tol)")
             ids = build_report(args.profiles, args.output, (lo, hi), window=args.window, basins=args.basins,
-                               accuracy=args.accuracy)
+                               accuracy=args.accuracy, thick=args.thick)
             print(f"report: {os.path.join(args.output, 'index.html')} ({len(ids)} sections)")
             if args.browser_check:
                 from .report_browser import check_report

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import os
+from typing import Sequence
 
 import numpy as np
 
@@ -22,14 +23,14 @@ def run_path(runs: str, theta: float, t_end: float) -> str:
     return os.path.join(runs, f"averaging_hard_theta{theta:g}_t{t_end:g}.h5")
 
 
-def build(runs: str, init: str, theta: float, t_end: float, block: float) -> Profile:
+def build(runs: str, init: str, theta: float, t_end: float, block: float, extra: Sequence[str] = ()) -> Profile:
     os.makedirs(runs, exist_ok=True)
     n_blocks = int(round(t_end / block))
     if n_blocks < 20:
         raise ValueError(f"--t-end / --block gives {n_blocks} blocks; need at least 20")
     out = run_path(runs, theta, t_end)
     cmd = [str(EDCHUTE), "--init", init, "--theta", repr(theta), "--t-avg-start", "0", "--t-end", repr(t_end),
-           "--n-blocks", str(n_blocks), "--out", out, "--overwrite", "--quiet"]
+           "--n-blocks", str(n_blocks), *extra, "--out", out, "--overwrite", "--quiet"]
     run_once(cmd, out, log=out + ".log")
     return load(out)
 

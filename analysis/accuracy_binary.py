@@ -12,6 +12,7 @@ import subprocess
 from typing import Sequence
 
 from .accuracy_maps import ROOT, pct, write_map
+from .names import k_name
 from .errors import AnalysisError
 
 SCRIPT = ROOT / "yade_scripts" / "binary_collision.py"
@@ -31,18 +32,28 @@ def rel(a: float, b: float) -> float:
     return 100.0 * (a - b) / b if b else math.nan
 
 
-def measure(ks: Sequence[float], divisors: Sequence[float]) -> list[dict]:
+def measure(ks: Sequence[float], divisors: Sequence[float], cache: str | None = None) -> list[dict]:
+    """Every (k, contact, divisor) case; the ones already in `cache` (a JSON list) are not rerun."""
+    done = {}
+    if cache and os.path.exists(cache):
+        with open(cache) as f:
+            done = {(c["k"], c["kind"], c["dt_divisor"]): c for c in json.load(f) if "failed" not in c}
     out = []
     for k in ks:
         for kind in ("pair", "base"):
             for div in divisors:
-                c = one(kind, k, div)
+                c = done.get((float(k), kind, float(div))) or one(kind, k, div)
                 if "failed" not in c:
                     c["e_err"] = rel(c["e_measured"], c["e_analytic"])
                     c["t_err"] = rel(c["t_overlap_measured"], c["t_overlap_analytic"])
                 out.append(c)
     if all("failed" in c for c in out):
         raise AnalysisError(f"every binary collision failed: {out[0]['failed']}")
+    if cache:
+        os.makedirs(os.path.dirname(os.path.abspath(cache)), exist_ok=True)
+        with open(cache + ".tmp", "w") as f:
+            json.dump(out, f)
+        os.replace(cache + ".tmp", cache)
     return out
 
 
@@ -62,9 +73,9 @@ def make_map(cases: list[dict], out_dir: str, command_line: str) -> str:
     rows = []
     for c in cases:
         if "failed" in c:
-            rows.append([f"{c['k']:g}", c["kind"], f"{c['dt_divisor']:g}", None, None, None, c["failed"], None])
+            rows.append([k_name(c["k"]), c["kind"], f"{c['dt_divisor']:g}", None, None, None, c["failed"], None])
             continue
-        rows.append([f"{c['k']:g}", c["kind"], f"{c['dt_divisor']:g}", float(f"{c['dt']:.3g}"),
+        rows.append([k_name(c["k"]), c["kind"], f"{c['dt_divisor']:g}", float(f"{c['dt']:.3g}"),
                      round(c["e_measured"], 5), round(c["e_analytic"], 5), pct(c["e_err"], 3), pct(c["t_err"], 3)])
     findings, limits = [], {}
     for k in sorted({c["k"] for c in cases}):
@@ -72,13 +83,21 @@ def make_map(cases: list[dict], out_dir: str, command_line: str) -> str:
             sub = [c for c in cases if c["k"] == k and c["kind"] == kind]
             lim = {b: smallest_ok(sub, b) for b in BOUNDS}
             limits[(k, kind)] = lim
-            findings.append(f"k = {k:g}, {kind}: |e error| < 1 % from divisor {lim[1.0]:g} on, < 5 % from "
-                            f"{lim[5.0]:g} on" if lim[1.0] and lim[5.0] else f"k = {k:g}, {kind}: limits {lim}")
+            findings.append(f"k = {k_name(k)}, {kind}: |e error| < 1 % from divisor {lim[1.0]:g} on, < 5 % from "
+                            f"{lim[5.0]:g} on" if lim[1.0] and lim[5.0] else f"k = {k_name(k)}, {kind}: limits {lim}")
     worst1 = max((v[1.0] or math.inf) for v in limits.values())
+    worst5 = max((v[5.0] or math.inf) for v in limits.values())
     ok70 = all(abs(c["e_err"]) < BOUNDS[0] for c in cases if "failed" not in c and c["dt_divisor"] == 70)
-    choice = (f"the error of e is a function of the divisor alone (dt/t_col), the same at every k: "
-              f"divisor ≥ {worst1:g} keeps it under 1 % for pair and base contacts"
-              + ("; the default 70 is within it" if ok70 else "; the default 70 is NOT within it"))
+    good = [c for c in cases if "failed" not in c and c["dt_divisor"] >= 10]
+    if good:
+        # the contact time's error is systematic, about −c/divisor; e's depends on where the
+        # contact falls between steps, so it scatters around zero instead of falling smoothly
+        cfit = float(sum(-c["t_err"] * c["dt_divisor"] for c in good) / len(good))
+        findings.append(f"t_col error ≈ −{cfit:.2g} % / divisor at every k (divisors ≥ 10); the e error is not "
+                        "monotone in the divisor: it depends on where the contact falls between time steps")
+    choice = (f"divisor ≥ {worst1:g} keeps |e error| under 1 % at every k measured, for pair and base contacts "
+              f"(under 5 %: ≥ {worst5:g})" + ("; the default 70 is within it" if ok70 else
+                                                "; the default 70 is NOT within it"))
     fig = figure(cases, out_dir)
     return write_map(out_dir, {
         "map": "binary", "title": "Soft spheres: one binary collision against the time-step divisor",

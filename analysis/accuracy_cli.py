@@ -44,6 +44,8 @@ def add_parser(sub) -> None:
     tc.add_argument("--tc", type=_positive, nargs="+", default=None, help="t_c values [1e-2 … 1e-6], √(d/g)")
     tc.add_argument("--modes", nargs="+", choices=("particle", "pair"), default=["particle", "pair"])
     tc.add_argument("--t-max", type=_positive, default=1500.0, help="end of a run that never becomes steady [1500]")
+    tc.add_argument("--run-args", default="", help="more edchute options for every run, one string "
+                    "(e.g. \"--steady-window 50 --block-length 10\" for a small scene)")
     tc.add_argument("-o", "--output", required=True, help="map directory")
 
     sd = ms.add_parser("soft-dt", help="soft spheres: dt divisor at fixed k from one steady state (map 1)",
@@ -57,6 +59,8 @@ def add_parser(sub) -> None:
                     help="dt divisors; the largest is the reference [10 15 20 35 70 140]")
     sd.add_argument("--t-avg-start", type=_positive, default=10.0, help="start of the averaging window [10]")
     sd.add_argument("--t-end", type=_positive, default=110.0, help="end of the run [110]")
+    sd.add_argument("--run-args", default="", help="more options for every run, one string (e.g. the scene: "
+                    "\"--layers 4 --lx 5 --lz 5\", which must match --init's)")
     sd.add_argument("-o", "--output", required=True, help="map directory")
 
     bc = ms.add_parser("binary", help="soft spheres: one binary collision's e and t_col against the divisor",
@@ -68,6 +72,19 @@ def add_parser(sub) -> None:
                     default=[2, 3, 5, 7, 10, 15, 20, 35, 70, 140], help="dt divisors")
     bc.add_argument("-o", "--output", required=True, help="map directory")
 
+    ds = ms.add_parser("dem-stability", help="soft spheres: lower the divisor until the chute is unstable",
+                       description="Short soft chute runs warm-started from one steady state, for each k and "
+                       "small dt divisors: does the run stay bounded, or do its health checks stop it with a "
+                       "valid file and a stated reason? " + UNITS)
+    ds.add_argument("--init", required=True, help="a steady run file (hard or soft) at --theta")
+    ds.add_argument("--theta", type=_angle, required=True, help="inclination, degrees")
+    ds.add_argument("--k", type=_positive, nargs="+", default=[2e5, 2e6], help="stiffnesses, mg/d [2e5 2e6]")
+    ds.add_argument("--divisors", type=_positive, nargs="+", default=[1, 1.5, 2, 3, 5], help="dt divisors [1 1.5 2 3 5]")
+    ds.add_argument("--t-end", type=_positive, default=20.0, help="length of each run [20]")
+    ds.add_argument("--run-args", default="", help="more options for every run, one string (e.g. the scene: "
+                    "\"--layers 4 --lx 5 --lz 5\", which must match --init's)")
+    ds.add_argument("-o", "--output", required=True, help="map directory")
+
     av = ms.add_parser("averaging", help="statistical error against the averaging time (map 3)",
                        description="One long steady hard run (warm start, many short blocks): the "
                        "integrated autocorrelation time of KE/N and the bulk v_x, and the standard error of "
@@ -76,6 +93,8 @@ def add_parser(sub) -> None:
     av.add_argument("--theta", type=_angle, required=True, help="inclination, degrees")
     av.add_argument("--t-end", type=_positive, default=5000.0, help="length of the run [5000]")
     av.add_argument("--block", type=_positive, default=5.0, help="block length of the profile blocks [5]")
+    av.add_argument("--run-args", default="", help="more options for every run, one string (e.g. the scene: "
+                    "\"--layers 4 --lx 5 --lz 5\", which must match --init's)")
     av.add_argument("-o", "--output", required=True, help="map directory")
 
     st = ms.add_parser("stiffness", help="soft spheres against hard: error and N_c against k (map 2)",
@@ -89,6 +108,12 @@ def add_parser(sub) -> None:
 def run(args: argparse.Namespace) -> int:
     cmd = "python -m analysis accuracy " + " ".join(shlex.quote(a) for a in sys.argv[2:]) \
         if len(sys.argv) > 2 and sys.argv[1] == "accuracy" else f"python -m analysis accuracy {args.map} ..."
+    # the runs start in the repository (cwd of the run commands): every path absolute first
+    for name in ("output", "init", "hard"):
+        if getattr(args, name, None):
+            setattr(args, name, os.path.abspath(getattr(args, name)))
+    if getattr(args, "soft", None):
+        args.soft = [os.path.abspath(p) for p in args.soft]
     out = args.output
     if os.path.exists(out) and not os.path.isdir(out):
         raise AnalysisError(f"{out}: exists and is not a directory")
@@ -102,21 +127,28 @@ def run(args: argparse.Namespace) -> int:
     runs = os.path.join(out, "runs")
     if args.map == "tc":
         from . import accuracy_tc as m
-        ps = m.build(runs, args.init, args.theta, args.t_max, tuple(args.tc or m.TCS), tuple(args.modes))
+        ps = m.build(runs, args.init, args.theta, args.t_max, tuple(args.tc or m.TCS), tuple(args.modes),
+                     shlex.split(args.run_args))
         path = m.make_map(ps, out, cmd, args.init, args.theta)
     elif args.map == "soft-dt":
         from . import accuracy_soft_dt as m
         if not args.t_end > args.t_avg_start:
             raise AnalysisError(f"--t-end {args.t_end:g} must be after --t-avg-start {args.t_avg_start:g}")
-        ps = m.build(runs, args.init, args.theta, args.k, sorted(args.divisors), args.t_avg_start, args.t_end)
+        ps = m.build(runs, args.init, args.theta, args.k, sorted(args.divisors), args.t_avg_start, args.t_end,
+                     shlex.split(args.run_args))
         path = m.make_map(ps, out, cmd, args.init, args.theta, args.k)
     elif args.map == "binary":
         from . import accuracy_binary as m
-        rows = m.measure(sorted(args.k), sorted(args.divisors))
+        rows = m.measure(sorted(args.k), sorted(args.divisors), os.path.join(runs, "binary_cases.json"))
         path = m.make_map(rows, out, cmd)
+    elif args.map == "dem-stability":
+        from . import accuracy_dem_stability as m
+        cases = m.build(runs, args.init, args.theta, sorted(args.k), args.divisors, args.t_end,
+                        shlex.split(args.run_args))
+        path = m.make_map(cases, out, cmd, args.theta, args.t_end)
     elif args.map == "averaging":
         from . import accuracy_averaging as m
-        run_file = m.build(runs, args.init, args.theta, args.t_end, args.block)
+        run_file = m.build(runs, args.init, args.theta, args.t_end, args.block, shlex.split(args.run_args))
         path = m.make_map(run_file, out, cmd)
     else:
         from . import accuracy_stiffness as m

@@ -11,35 +11,31 @@ from contract.profile_file import Profile
 
 from .accuracy_maps import (CHUTE, ERROR_DEFINITION, QUANTITIES, bulk_errors, load, pct, run_once,
                             soft_profile, write_map)
+from .names import k_name
 from .timeseries import run_verdict
 from .window_runs import _attrs as run_attrs
 
 BOUND = 1.0   # % : the time-step error a default divisor must stay under (issue 10)
 
 
-def k_name(k: float) -> str:
-    """2e5 for 200000: short, and the same in file names as in the issue's tables."""
-    m, e = f"{k:e}".split("e")
-    return f"{float(m):g}e{int(e)}"
-
-
 def run_path(runs: str, k: float, div: float) -> str:
     return os.path.join(runs, f"soft_dt_k{k_name(k)}_div{div:g}.h5")
 
 
-def command(init: str, theta: float, k: float, div: float, t0: float, t1: float, out: str) -> list[str]:
+def command(init: str, theta: float, k: float, div: float, t0: float, t1: float, out: str,
+            extra: Sequence[str] = ()) -> list[str]:
     return ["yade", "-n", "-x", str(CHUTE), "--theta", repr(theta), "--k", repr(k), "--dt-divisor", repr(div),
-            "--init", init, "--t-avg-start", repr(t0), "--t-end", repr(t1), "--n-blocks", "5", "--out", out]
+            "--init", init, "--t-avg-start", repr(t0), "--t-end", repr(t1), "--n-blocks", "5", *extra, "--out", out]
 
 
 def build(runs: str, init: str, theta: float, k: float, divisors: Sequence[float], t0: float,
-          t1: float) -> dict[float, Profile]:
+          t1: float, extra: Sequence[str] = ()) -> dict[float, Profile]:
     """Run the cheap divisors first: an interrupted map has its fast points."""
     os.makedirs(runs, exist_ok=True)
     ps = {}
     for div in sorted(divisors):
         run = run_path(runs, k, div)
-        run_once(command(init, theta, k, div, t0, t1, run), run, log=run + ".log")
+        run_once(command(init, theta, k, div, t0, t1, run, extra), run, log=run + ".log")
         prof = load(soft_profile(run, run[:-3] + "_prof.h5"))
         for key, v in run_attrs(run).items():       # the cost and the divisor live in the run file
             prof.attrs.setdefault(key, v)

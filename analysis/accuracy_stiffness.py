@@ -11,7 +11,7 @@ from typing import Sequence
 import numpy as np
 
 from .accuracy_maps import ERROR_DEFINITION, QUANTITIES, bulk_errors, load, pct, write_map
-from .accuracy_soft_dt import k_name
+from .names import k_name
 from .contacts_vs_k import fit_power_law
 from .errors import AnalysisError
 from .timeseries import run_verdict

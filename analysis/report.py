@@ -846,7 +846,7 @@ IMAGE_CHECK = ("<script>window.addEventListener('load',function(){var im=documen
 
 def build_report(paths: Sequence[str], out_dir: str, msd_window: tuple[float, float] = (1.0, 5.0),
                  window: Sequence[str] | None = None, basins: Sequence[str] | None = None,
-                 accuracy: Sequence[str] | None = None) -> list[str]:
+                 accuracy: Sequence[str] | None = None, thick: Sequence[str] | None = None) -> list[str]:
     """Read the profile files (and the optional `analysis window` JSON results and the two
     --basins run files) and write out_dir/index.html + PNGs; returns the figure ids written or
     noted. The directory is replaced only once everything has been written."""
@@ -862,7 +862,11 @@ def build_report(paths: Sequence[str], out_dir: str, msd_window: tuple[float, fl
     window_results = read_window_results(window) if window else []
     basin_runs = read_basins(basins) if basins else []
     maps = read_maps(accuracy) if accuracy else []
-    verdicts = {id(p): run_verdict(p.attrs, p.timeseries) for p in runs + basin_runs}
+    thick_runs = distinct_labels([read_profile(p) for p in thick]) if thick else []
+    for p in thick_runs:
+        if p.model != "soft":
+            raise AnalysisError(f"{p.path}: --thick takes soft profile files (the paper: soft only), not {p.model}")
+    verdicts = {id(p): run_verdict(p.attrs, p.timeseries) for p in runs + basin_runs + thick_runs}
     input_marks(runs + basin_runs, continua, verdicts)
     not_steady = [p for p in particles if not verdicts[id(p)].steady]
     main_paths = {os.path.realpath(p.path) for p in all_inputs}
@@ -897,6 +901,9 @@ def build_report(paths: Sequence[str], out_dir: str, msd_window: tuple[float, fl
             secs.append(section_window(window_results, tmp))
         if basin_runs:
             secs.append(section_basins(basin_runs, tmp, verdicts))
+        if thick_runs:
+            from .report_thick import section_thick
+            secs.append(section_thick(thick_runs, tmp, closures, why, verdicts))
         accuracy_html = section_html(maps, tmp) if maps else ""
         extra = ""
         if boxes:

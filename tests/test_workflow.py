@@ -72,10 +72,14 @@ def test_dry_run_default_plans_every_step(smk, tmp_path):
     r = _run(smk + _base("default", tmp_path) + ["-n", "--cores", "2"], timeout=120)
     assert r.returncode == 0, r.stdout + r.stderr
     stats = _job_stats(r.stdout + r.stderr)
-    # 2 k values x (window + 3 profiles), 3 closures; the rest once
+    # 2 k values x (window + 3 profiles), 3 closures, 3 soft time-step maps, 2 thick layers x
+    # (seed, run, profile); the rest once
     assert stats == {"hard_window": 1, "continuum_window": 1, "soft_window": 2, "centre": 1,
                      "soft_profile": 6, "continuum_solve": 3, "dense_run": 1, "report": 1,
-                     "all": 1, "total": 17}, stats
+                     "acc_tc": 1, "acc_averaging": 1, "acc_binary": 1, "acc_soft_dt": 3,
+                     "acc_dem_stability": 1, "acc_stiffness": 1, "acc_continuum": 1,
+                     "thick_seed": 2, "thick_run": 2, "thick_profile": 2,
+                     "all": 1, "total": 32}, stats
     out = r.stdout + r.stderr
     assert "window_soft_k200000.json" in out and "window_soft_k2e+06.json" in out
     assert "--theta-range 12 15" in out or "rule hard_window" in out
@@ -98,11 +102,13 @@ def test_tiny_end_to_end(smk, tmp_path):
     assert r.returncode == 0, log[-5000:]
     out = tmp_path / "study"
     html = (out / "report" / "index.html").read_text()
-    for section in ("Steady window in θ", "Two basins", "Steadiness of every input"):
+    for section in ("Steady window in θ", "Two basins", "Steadiness of every input",
+                    "Accuracy and stability maps", "thick layers (Sec. VI)"):
         assert section in html, section
     for f in ("window/window_hard.json", "window/window_continuum.json", "window/window_soft_k50000.json",
               "centre.json", "hard_dense.h5", "continuum/continuum_jr85.json",
-              "profiles/soft_k50000_centre.json"):
+              "profiles/soft_k50000_centre.json", "accuracy/tc.json", "accuracy/stiffness.json",
+              "accuracy/runs/stiffness_hard.h5", "thick/thick_layers6.json", "report/map_tc.png"):
         assert (out / f).is_file(), f
     import json
     st = json.loads((out / "profiles" / "soft_k50000_upper.json").read_text())
@@ -197,7 +203,7 @@ def test_slurm_profile_parses(tmp_path):
              + ["--profile", str(SLURM_PROFILE), "-n"], timeout=300)
     log = r.stdout + r.stderr
     assert r.returncode == 0, log[-5000:]
-    assert _job_stats(log).get("total") == 17, log[-3000:]
+    assert _job_stats(log).get("total") == 32, log[-3000:]
     # the per-k soft runtime estimates and the profile's per-rule resources are applied
     assert re.search(r"rule soft_window:(?:.|\n)*?runtime=\d{3,}", log), log[-3000:]
     assert re.search(r"rule report:(?:.|\n)*?mem_mb=8000", log), log[-3000:]

@@ -38,3 +38,27 @@ soft:                     # python -m analysis window --model soft, one step per
 dense:                    # the dense-start basin run at the window centre's angle (edchute)
   run_args: "--spin-up-ke 0 --t-start 10 --until-steady --t-max 1000"
   runtime_min: 10
+
+# Issue 10's accuracy and stability maps (python -m analysis accuracy; docs/accuracy-maps.md).
+# The soft time-step map runs divisors 10 ... 140 at each k from the soft centre run of the
+# nearest k; divisor 140 at k = 2e7 is the study's longest single run (~3 h on one thread).
+accuracy:
+  soft_dt_k: ["2e5", "2e6", "2e7"]
+  soft_dt_args: ""              # e.g. "--divisors 10 20 35 70 140 --t-end 110"
+  soft_dt_runtime_min: {"2e5": 90, "2e6": 250, "2e7": 800}
+  binary_k: ["2e5", "2e6", "2e7"]
+  averaging_t_end: 5000
+  tc_runtime_min: 30
+
+# Sec. VI: thick layers, soft only, k = 2e6 at 14.5 deg (the paper's Figs. 18-22). 18 and 24
+# layers of the initial lattice: 1458 and 1944 spheres, H = 15 d and 20 d. The seed run at
+# k = 2e5 pays for the spin-up and the approach (about 3x cheaper per time unit than 2e6).
+thick:
+  layers: [18, 24]
+  theta: 14.5
+  seed_k: "2e5"
+  seed_args: "--until-steady --t-max 2000"
+  seed_tau: 1200                # cluster estimates: time units per run
+  k: "2e6"
+  run_args: "--until-steady --steady-window 100 --block-length 20 --t-max 1000"
+  run_tau: 400

@@ -33,3 +33,20 @@ soft:
 dense:
   run_args: "--spin-up-ke 0 --t-start 10 --until-steady --t-max 300 --steady-window 50 --block-length 10"
   runtime_min: 5
+
+# the workflow's optional parts, as small as they go: two TC maps and the stiffness map (one k),
+# one thin "thick" layer (6 layers) at a soft k from the spin-up then a stiffer one warm-started
+accuracy:
+  maps: [tc, stiffness]
+  tc_args: "--tc 1e-2 1e-4 --modes particle --t-max 120"
+  tc_run_args: "--steady-window 20 --block-length 4"
+thick:
+  layers: [6]
+  theta: 12.5
+  scene_args: "--lx 5 --lz 5"
+  seed_k: "5e4"
+  seed_args: "--t-start 30 --until-steady --steady-window 20 --block-length 4 --t-max 120"
+  k: "1e5"
+  run_args: "--until-steady --steady-window 20 --block-length 4 --t-max 60"
+  seed_tau: 120
+  run_tau: 60

@@ -10,7 +10,7 @@ record its outcome as a small status file.
   wf.py soft-run WINDOW_SOFT.json POS
       print the soft run file at POS (lower | centre | upper) of the θ values that
       `analysis window --model soft` ran (its "thetas": the hard window's lower edge, centre and
-      upper edge).
+      upper edge); with --theta, print that run's θ instead.
   wf.py tolerate STATUS.json --profile FILE [--none-if REGEX] [--ok-codes 0,3] -- CMD ...
       run CMD (its output passed through); exit status in --ok-codes: write
       {"status": "ok", "profile": FILE}; otherwise, if --none-if is not given or matches CMD's
@@ -86,7 +86,7 @@ def soft_run(args) -> int:
     if not pts:
         print(f"wf: {args.window}: no run at theta {theta:g}", file=sys.stderr)
         return 1
-    print(pts[0]["path"])
+    print(pts[0]["theta"] if args.theta else pts[0]["path"])
     return 0
 
 
@@ -138,6 +138,7 @@ def main(argv=None) -> int:
     p = sub.add_parser("centre"); p.add_argument("window"); p.add_argument("out")
     p = sub.add_parser("get"); p.add_argument("json"); p.add_argument("key")
     p = sub.add_parser("soft-run"); p.add_argument("window"); p.add_argument("pos", choices=POSITIONS)
+    p.add_argument("--theta", action="store_true", help="print the run's θ instead of its path")
     p = sub.add_parser("tolerate"); p.add_argument("status"); p.add_argument("--profile", required=True)
     p.add_argument("--none-if"); p.add_argument("--ok-codes", default="0")
     p = sub.add_parser("run"); p.add_argument("--ok-codes", default="0")

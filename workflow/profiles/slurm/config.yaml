@@ -61,3 +61,10 @@ set-resources:
   report:
     runtime: 30
     mem_mb: 8000
+  # issue 10's maps: acc_soft_dt takes runtime from accuracy.soft_dt_runtime_min (per k); the
+  # thick-layer runs from thick_minutes() (seed_tau / run_tau at soft.tau_per_min x 12 / layers)
+  thick_profile:
+    runtime: 20
+    mem_mb: 12000          # 1944 spheres: a profile reads ~2x the snapshots of a 972-sphere run
+  acc_stiffness:
+    mem_mb: 4000

@@ -1,0 +1,64 @@
+"""The report's section "Thick layers" (Sec. VI, Figs. 18–22) from soft profile files of thick
+layers: the profiles, the density bump near y = 10 and the closures at ν > 0.5
+(analysis/thick.py holds the numbers' definitions)."""
+from __future__ import annotations
+
+import os
+from typing import Sequence
+
+from contract.profile_file import Profile
+
+from .figures import new_figure, plot_profile, save
+from .report import Section, _names, profile_height
+from .theory import CLOSURES, closure_predictions
+from .thick import BUMP_WINDOW, DENSE_NU, closure_rows, density_bump
+from .timeseries import RunVerdict
+
+
+def thick_label(p: Profile) -> str:
+    n = p.attrs.get("n_flow")
+    lx, lz = float(p.attrs.get("lx", 10)), float(p.attrs.get("lz", 10))
+    return f"{p.label}, {int(p.attrs.get('layers', 0))} layers ({n} spheres, hold-up {float(n) / (lx * lz):.3g})" \
+        if n is not None else p.label
+
+
+def section_thick(ps: Sequence[Profile], out: str, closures, why: str, verdicts: dict[int, RunVerdict]) -> Section:
+    s = Section("fig18_22_thick", "Figs. 18–22 — thick layers (Sec. VI): profiles, the density bump, closures at ν > 0.5")
+    have = [p for p in ps if p.coarse is not None]
+    if not have:
+        s.note("No input with /profiles (the thick runs stopped before their averaging window).")
+        return s
+    fig, axes = new_figure(4, 3.2, 4.5)
+    for i, p in enumerate(have):
+        d = p.coarse.data
+        for ax, q, lab in zip(axes, ("vx", "nu", "T", "P"), ("v_x  [√(gd)]", "ν", "T  [gd]", "P  [mg/d²]")):
+            plot_profile(ax, p, d["y"], d[q], p.coarse.err(q), i)
+            ax.set_xlabel(lab)
+    axes[0].set_ylabel("y  [d]")
+    axes[1].axhspan(*BUMP_WINDOW, color="0.9", zorder=0)
+    axes[0].legend(fontsize=6)
+    save(fig, os.path.join(out, "fig18_22_thick.png"), have)
+    s.image("fig18_22_thick.png", "Thick layers, 1 d strips with block errors (grey band: the window "
+            f"{BUMP_WINDOW[0]:g}–{BUMP_WINDOW[1]:g} d searched for the density bump). Runs: {_names(have)}.")
+    rows = []
+    for p in have:
+        d = p.coarse.data
+        b = density_bump(d["y"], d["nu"], p.coarse.err("nu"), profile_height(p))
+        v = verdicts.get(id(p))
+        rows.append([thick_label(p), v.name if v else "?", b.y, b.excess, b.err, b.z, b.n_fit,
+                     float(max(d["nu"]))])
+    s.para(f"Density bump: ν of the 1 d strips minus a straight line fitted to the bulk ν outside "
+           f"{BUMP_WINDOW[0]:g} ≤ y ≤ {BUMP_WINDOW[1]:g}; the largest excess inside, with the strip's block "
+           "error (the paper: a small bump near y = 10 at H = 15 d, more prominent at H = 20 d).")
+    s.table(("run", "verdict", "bump at y [d]", "Δν", "block error", "Δν / error", "strips fitted", "max ν"), rows)
+    if closures is None:
+        s.note(f"No closures: {why}.")
+        return s
+    crows = []
+    for p in have:
+        crows += closure_rows(thick_label(p), p.coarse.data, closures, float(p.attrs.get("e", 0.9)), CLOSURES,
+                              closure_predictions)
+    s.para(f"Closures at the measured ν and T on the strips with ν > {DENSE_NU:g} only: RMS and max relative "
+           "deviation (%) of the closure from the measurement, scale = max |measurement| there.")
+    s.table(("run", "closure", "quantity", "strips with ν > 0.5", "RMS [%]", "max [%]"), crows)
+    return s
