@@ -6,8 +6,8 @@ ARCH    ?= $(shell $(CC) -march=native -E -x c /dev/null >/dev/null 2>&1 && echo
 CFLAGS  := -std=c11 -O3 $(ARCH) -ffp-contract=off -Wall -Wextra -Werror -fno-math-errno
 H5FLAGS := $(shell pkg-config --cflags --libs hdf5 2>/dev/null || echo -I/usr/include/hdf5/serial -L/usr/lib/x86_64-linux-gnu/hdf5/serial -lhdf5)
 B       := build
-CORE    := roots.c rng.c calendar.c cells.c collide.c sim.c meas.c steady.c init_state.c box_start.c
-HDR     := ed.h roots.h rng.h meas.h sim.h calendar.h cells.h collide.h run.h steady.h init_state.h box_start.h
+CORE    := roots.c rng.c calendar.c cells.c collide.c sim.c meas.c steady.c init_state.c box_start.c overlap.c
+HDR     := ed.h roots.h rng.h meas.h sim.h calendar.h cells.h collide.h run.h steady.h init_state.h box_start.h overlap.h
 
 .PHONY: all test bench clean
 all: edchute $(B)/steady_verdict

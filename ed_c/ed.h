@@ -53,6 +53,7 @@ typedef struct Params {
     double nu;
     int box_start;             /* BOX_FLUID: random centres pushed apart; BOX_FCC: fcc lattice */
     double checkpoint_every;
+    double check_overlaps_every;   /* full overlap sweep interval (0: none) */
     double collapse_rate;      /* events per particle per unit time that count as collapse */
     double max_tc_fraction;    /* forced-elastic share of collisions that counts as collapse */
     /* protocol (docs/data-format.md section 4) */

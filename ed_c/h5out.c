@@ -335,6 +335,9 @@ static int write_attrs(hid_t f, Run *R)
         | attr_d(f, "max_overlap", S->max_overlap) | attr_d(f, "max_contact_gap", S->max_gap) | attr_d(f, "t_reached", S->t)
         | attr_d(f, "wall_seconds", R->wall_used);
     if (P->geometry == GEO_CHUTE) rc |= attr_i(f, "cell_rows", S->nc[1]);
+    if (P->check_overlaps_every > 0.0)
+        rc |= attr_d(f, "check_overlaps_every", P->check_overlaps_every) | attr_i(f, "n_overlap_sweeps", R->n_ovl)
+            | attr_d(f, "max_overlap_sweep", R->ovl_max);
     if (S->M.n_seen > 0) rc |= attr_d(f, "fraction_above_y_top", (double)S->M.n_above / S->M.n_seen);
     if (P->geometry == GEO_BOX) {
         rc |= attr_i(f, "n", S->N) | attr_d(f, "nu", P->nu) | attr_d(f, "box_side", S->L[0])
@@ -507,7 +510,7 @@ int h5_stopped_early(const char *path, char *why, size_t n)
 }
 
 /* ---------------- checkpoint ---------------- */
-#define CK_MAGIC "EDCKPT04"
+#define CK_MAGIC "EDCKPT05"
 typedef struct { FILE *f; uint64_t h; int rd, bad; } Ck;
 static void ck_io(Ck *c, void *p, size_t n)
 {
@@ -544,6 +547,7 @@ static void ck_body(Ck *c, Run *R, Params *P)
     CKV(c, R->t_stop); CKV(c, R->n_series); CKV(c, R->t_switch); CKV(c, R->ke_at_switch); CKV(c, R->window_open);
     CKV(c, R->init_model); CKV(c, R->protocol_src); CKV(c, R->init_t); CKV(c, R->init_max_shift);
     CKV(c, R->n_discarded); CKV(c, R->df_reset); CKV(c, R->t_discarded);
+    CKV(c, R->k_ovl); CKV(c, R->n_ovl); CKV(c, R->ovl_max); CKV(c, R->ke0);
     SteadyTrack *k = &R->st;
     CKV(c, k->t_switch); CKV(c, k->window); CKV(c, k->tol); CKV(c, k->z); CKV(c, k->dt_series);
     CKV(c, k->t_steady); CKV(c, k->n_checks); CKV(c, k->last);

@@ -3,6 +3,7 @@
  * collapse detection, incremental output, checkpoints). */
 #include "run.h"
 #include "init_state.h"
+#include "overlap.h"
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -88,6 +89,8 @@ static const char *HELP =
 "                          fluid also above freezing, nu 0.494) or fcc (a lattice, which melts\n"
 "                          below nu ~ 0.49 and stays a crystal at 0.5)\n"
 "  --checkpoint-every T    checkpoint and file flush interval in simulated time [10]\n"
+"  --check-overlaps-every T  a full sweep of all pairs (and the base) for overlaps every T;\n"
+"                          the largest is recorded (max_overlap_sweep) [0: none]\n"
 "  --collapse-rate R       stop as inelastic collapse when events per particle per unit time\n"
 "                          exceed R over a window of 2^20 events [1e5], or after 10^5\n"
 "                          consecutive events less than 1e-14 apart\n"
@@ -105,7 +108,7 @@ static const char *HELP =
 enum { O_OUT = 1, O_OVERWRITE, O_THETA, O_THETA_START, O_T_START, O_E, O_LAYERS, O_LX, O_LZ, O_SEED,
        O_T_AVG, O_T_END, O_DT_SERIES, O_DT_SAMPLE, O_NBLOCKS, O_YTOP, O_TC, O_TC_MODE, O_GEOM, O_N,
        O_NU, O_CKPT, O_COLLAPSE, O_MAXTC, O_RESUME, O_QUIET, O_HELP,
-       O_SPINKE, O_INIT, O_UNTIL, O_TMAX, O_BLOCK, O_SWIN, O_STOL, O_SZ, O_BOXSTART, O_COUNT };
+       O_SPINKE, O_INIT, O_UNTIL, O_TMAX, O_BLOCK, O_SWIN, O_STOL, O_SZ, O_BOXSTART, O_OVL, O_COUNT };
 
 static double parse_d(const char *opt, const char *s)
 {
@@ -154,6 +157,8 @@ static void validate(const Params *P)
     if (K > 5e7) die(EXIT_BADINPUT, "--dt-sample %g gives %g samples, too many", P->dt_sample, K);
     if (P->t_end / P->dt_series > 5e7) die(EXIT_BADINPUT, "--dt-series %g gives too many rows", P->dt_series);
     if (!(P->tc >= 0.0)) die(EXIT_BADINPUT, "--tc must be >= 0, got %g", P->tc);
+    if (!(P->check_overlaps_every >= 0.0)) die(EXIT_BADINPUT, "--check-overlaps-every must be >= 0, got %g", P->check_overlaps_every);
+    if (P->check_overlaps_every > 0.0 && (P->until_steady ? P->t_max : P->t_end) / P->check_overlaps_every > 1e7) die(EXIT_BADINPUT, "--check-overlaps-every %g gives too many sweeps", P->check_overlaps_every);
     if (!(P->checkpoint_every > 0.0)) die(EXIT_BADINPUT, "--checkpoint-every must be > 0, got %g", P->checkpoint_every);
     if (!(P->collapse_rate > 0.0)) die(EXIT_BADINPUT, "--collapse-rate must be > 0, got %g", P->collapse_rate);
     if (!(P->max_tc_fraction > 0.0 && P->max_tc_fraction <= 1.0)) die(EXIT_BADINPUT, "--max-tc-fraction must be in (0, 1], got %g", P->max_tc_fraction);
@@ -391,7 +396,7 @@ int main(int argc, char **argv)
         {"until-steady", no_argument, 0, O_UNTIL}, {"t-max", required_argument, 0, O_TMAX},
         {"block-length", required_argument, 0, O_BLOCK}, {"steady-window", required_argument, 0, O_SWIN},
         {"steady-tol", required_argument, 0, O_STOL}, {"steady-z", required_argument, 0, O_SZ},
-        {"box-start", required_argument, 0, O_BOXSTART}, {0, 0, 0, 0}};
+        {"box-start", required_argument, 0, O_BOXSTART}, {"check-overlaps-every", required_argument, 0, O_OVL}, {0, 0, 0, 0}};
     opterr = 0;
     int c, li;
     while ((c = getopt_long(argc, argv, "", opts, &li)) != -1) {
@@ -450,6 +455,7 @@ int main(int argc, char **argv)
         case O_SWIN: P.steady_window = parse_d(nm, optarg); break;
         case O_STOL: P.steady_tol = parse_d(nm, optarg); break;
         case O_SZ: P.steady_z = parse_d(nm, optarg); break;
+        case O_OVL: P.check_overlaps_every = parse_d(nm, optarg); break;
         case O_BOXSTART:
             if (!strcmp(optarg, "fluid")) P.box_start = BOX_FLUID;
             else if (!strcmp(optarg, "fcc")) P.box_start = BOX_FCC;
@@ -496,7 +502,7 @@ int main(int argc, char **argv)
         SAME(O_TC_MODE, tc_mode, "tc-mode"); SAME(O_GEOM, geometry, "geometry"); SAME(O_N, n, "n");
         SAME(O_NU, nu, "nu"); SAME(O_CKPT, checkpoint_every, "checkpoint-every"); SAME(O_COLLAPSE, collapse_rate, "collapse-rate"); SAME(O_MAXTC, max_tc_fraction, "max-tc-fraction");
         SAME(O_SPINKE, spin_up_ke, "spin-up-ke"); SAME(O_TMAX, t_max, "t-max"); SAME(O_BLOCK, block_length, "block-length");
-        SAME(O_SWIN, steady_window, "steady-window"); SAME(O_STOL, steady_tol, "steady-tol"); SAME(O_SZ, steady_z, "steady-z"); SAME(O_BOXSTART, box_start, "box-start");
+        SAME(O_SWIN, steady_window, "steady-window"); SAME(O_STOL, steady_tol, "steady-tol"); SAME(O_SZ, steady_z, "steady-z"); SAME(O_BOXSTART, box_start, "box-start"); SAME(O_OVL, check_overlaps_every, "check-overlaps-every");
         if (given[O_UNTIL] && !Pc.until_steady) die(EXIT_BADINPUT, "--until-steady differs from the checkpoint being resumed");
         if (given[O_INIT] && strcmp(P.init, Pc.init)) die(EXIT_BADINPUT, "--init differs from the checkpoint being resumed");
         memcpy(Pc.out, P.out, sizeof P.out);
@@ -543,6 +549,8 @@ int main(int argc, char **argv)
         }
         unlink(R.ckpt_path);
         R.k_ckpt = 1;
+        R.k_ovl = 1;
+        R.ke0 = kinetic_energy(S, S->t, NULL, NULL);
         if (h5_create(&R, err, sizeof err)) die(EXIT_BADINPUT, "%s", err);
     }
 
@@ -566,6 +574,8 @@ int main(int argc, char **argv)
         if (sampling && R.k_sample < K && sample_time(&R, R.k_sample) < tg) tg = sample_time(&R, R.k_sample);
         if (R.k_series < R.n_series && series_time(&R, R.k_series) < tg) tg = series_time(&R, R.k_series);
         if (ckpt_time(&R, R.k_ckpt) < tg) tg = ckpt_time(&R, R.k_ckpt);
+        const double ovl_t = R.k_ovl * P.check_overlaps_every;
+        if (P.check_overlaps_every > 0.0 && ovl_t < tg) tg = ovl_t;
         for (;;) {
             double tprev = S->t;
             if (!sim_step(S, tg)) break;
@@ -636,6 +646,13 @@ int main(int argc, char **argv)
                 if (S->switched) steady_step(&R, wall0, tg, ke, vx);
             }
         }
+        if (P.check_overlaps_every > 0.0 && ovl_t == tg) {
+            double o = overlap_sweep(S);
+            if (o < 0.0) die(EXIT_FAILURE_RUN, "out of memory (overlap sweep)");
+            if (o > R.ovl_max) R.ovl_max = o;
+            R.n_ovl++;
+            R.k_ovl++;
+        }
         update_blocks_done(&R);
         if (tg == R.t_stop && P.until_steady && R.window_open && tg < P.t_max) {
             SteadyCheck wc = steady_window_check(&R.st.s, S->P.t_avg_start, S->P.t_end, P.dt_series, P.steady_tol, P.steady_z);
@@ -664,10 +681,16 @@ int main(int argc, char **argv)
     unlink(R.ckpt_path);
     if (!P.quiet) {
         double wwin = R.wall_used - R.win_wall;
+        char ovs[160] = "";
+        if (P.check_overlaps_every > 0.0) snprintf(ovs, sizeof ovs, " (in %lld full sweeps %.2g)", (long long)R.n_ovl, R.ovl_max);
+        if (S->geo == GEO_BOX && P.e == 1.0) {      /* elastic: the energy is conserved */
+            size_t k = strlen(ovs);
+            snprintf(ovs + k, sizeof ovs - k, ", energy drift %.2g", fabs(kinetic_energy(S, S->t, NULL, NULL) / R.ke0 - 1.0));
+        }
         fprintf(stderr, "edchute: done t=%.6g: %llu collisions (%llu pair, %llu base), %.4g%% tc-elastic, %llu events, "
-                "max overlap %.2g, %.1f s; averaging window: %.4g collisions/s, %.4g events/s\n",
+                "max overlap %.2g%s, %.1f s; averaging window: %.4g collisions/s, %.4g events/s\n",
                 S->t, (unsigned long long)S->n_coll, (unsigned long long)S->n_pair, (unsigned long long)S->n_base,
-                S->n_coll ? 100.0 * S->n_tc / S->n_coll : 0.0, (unsigned long long)S->n_events, S->max_overlap,
+                S->n_coll ? 100.0 * S->n_tc / S->n_coll : 0.0, (unsigned long long)S->n_events, S->max_overlap, ovs,
                 R.wall_used, wwin > 0 ? (S->n_coll - R.win_coll) / wwin : 0.0, wwin > 0 ? (S->n_events - R.win_events) / wwin : 0.0);
     }
     return 0;

@@ -10,6 +10,9 @@ typedef struct Run {
     char stop_reason[512];
     int complete;
     int64_t k_series, k_sample, k_ckpt;   /* next global events */
+    int64_t k_ovl, n_ovl;                 /* --check-overlaps-every: next sweep, sweeps done */
+    double ovl_max;                       /* largest overlap any sweep found */
+    double ke0;                           /* KE/N at t = 0 (the box's energy drift) */
     int64_t n_series;
     int64_t ts_rows, df_frames;           /* rows already in the file */
     int64_t ts_n, ts_cap, df_n, df_cap;   /* buffered rows */

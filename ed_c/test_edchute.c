@@ -4,6 +4,8 @@
 #include "cells.h"
 #include "collide.h"
 #include "calendar.h"
+#include "overlap.h"
+#include "box_start.h"
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -563,6 +565,67 @@ static void test_calendar(void)
            "known-collision lines: %d bad\n", checks, bad_root ? "NO" : "yes", bad_list);
 }
 
+/* largest overlap by brute force over all pairs (nearest image) and, chute, all base spheres */
+static double overlap_brute(const Sim *S)
+{
+    double worst = 0.0, pi[3], pk[3];
+    for (int i = 0; i < S->N; i++) {
+        sim_pos(S, i, S->t, pi);
+        for (int k = i + 1; k < S->N; k++) {
+            sim_pos(S, k, S->t, pk);
+            double r2 = 0.0;
+            for (int a = 0; a < 3; a++) {
+                double d = pi[a] - pk[a];
+                if (S->per[a]) d -= S->L[a] * round(d / S->L[a]);
+                r2 += d * d;
+            }
+            if (r2 < 1.0 && 1.0 - sqrt(r2) > worst) worst = 1.0 - sqrt(r2);
+        }
+        if (S->geo == GEO_CHUTE)
+            for (int b = 0; b < S->nbase; b++) {
+                double c[3], r2 = 0.0;
+                base_centre(S, b, c);
+                for (int a = 0; a < 3; a++) {
+                    double d = pi[a] - c[a];
+                    if (S->per[a]) d -= S->L[a] * round(d / S->L[a]);
+                    r2 += d * d;
+                }
+                if (r2 < 1.0 && 1.0 - sqrt(r2) > worst) worst = 1.0 - sqrt(r2);
+            }
+    }
+    return worst;
+}
+
+/* the overlap sweep finds overlaps it is shown (box pairs across the periodic boundary, a
+ * sphere on a base sphere), and the fluid start leaves none */
+static void test_overlap_sweep(void)
+{
+    Params P;
+    params_default(&P);
+    P.geometry = GEO_BOX; P.n = 500; P.nu = 0.5; P.e = 1.0; P.t_avg_start = 1; P.t_end = 2;
+    Sim S;
+    char err[256];
+    if (sim_init(&S, &P, err, sizeof err)) { CHECK(0, "sim_init: %s", err); return; }
+    double o0 = overlap_sweep(&S);
+    CHECK(o0 >= 0.0 && o0 < 1e-9, "fluid start: overlap %.3g", o0);
+    /* sphere 1 at 0.97 from sphere 0 through the periodic face in x */
+    S.x[0] = 0.2; S.x[1] = S.x[2] = 2.0; S.x[3] = S.L[0] - 0.77; S.x[4] = S.x[5] = 2.0;
+    S.t0[0] = S.t0[1] = S.t;
+    double o1 = overlap_sweep(&S), op = o1;
+    CHECK(o1 >= 0.03 - 1e-9 && o1 == overlap_brute(&S), "periodic pair 0.97 apart: sweep says %.6g, brute force %.6g", o1, overlap_brute(&S));
+    sim_free(&S);
+    params_default(&P);
+    P.layers = 2; P.lx = 4; P.lz = 4;
+    if (sim_init(&S, &P, err, sizeof err)) { CHECK(0, "sim_init: %s", err); return; }
+    o0 = overlap_sweep(&S);
+    CHECK(o0 >= 0.0 && o0 < 1e-9, "chute lattice: overlap %.3g", o0);
+    S.x[0] = 3.5; S.x[1] = 1.4; S.x[2] = 3.5; S.t0[0] = S.t;       /* 0.9 above base sphere (3, 3) */
+    o1 = overlap_sweep(&S);
+    CHECK(fabs(o1 - 0.1) < 1e-12 && o1 == overlap_brute(&S), "sphere 0.9 above a base sphere: sweep says %.6g, brute force %.6g", o1, overlap_brute(&S));
+    printf("overlap sweep: starts %.2g, periodic pair %.4g (>= 0.03), sphere on the base %.4g (0.1)\n", o0, op, o1);
+    sim_free(&S);
+}
+
 int main(int argc, char **argv)
 {
     setvbuf(stdout, NULL, _IOLBF, 0);
@@ -579,6 +642,7 @@ int main(int argc, char **argv)
     RUN(box_conservation);
     RUN(box_eos);
     RUN(chute_overlap);
+    RUN(overlap_sweep);
     printf("%s: %d failure(s), %.1f s\n", failures ? "FAILED" : "OK", failures, now_s() - w0);
     return failures ? 1 : 0;
 }

@@ -48,9 +48,11 @@ OUT_OF_RANGE: dict[str, list[str]] = {
     "--steady-window": ["0", "-10", "1", "9"],
     "--steady-tol": ["0", "-0.1"],
     "--steady-z": ["0", "-1"],
+    "--check-overlaps-every": ["-1", "-1e-9", "1e-9"],
 }
 BOX_OUT_OF_RANGE = {"--nu": ["0", "0.7", "-0.1", "0.75", "1"], "--n": ["1", "0", "10000001", "20"]}
-CHOICES = {"--tc-mode": ["both", "", "PAIR", "particles"], "--geometry": ["sphere", "Box", "", "chute2"]}
+CHOICES = {"--tc-mode": ["both", "", "PAIR", "particles"], "--geometry": ["sphere", "Box", "", "chute2"],
+           "--box-start": ["hcp", "", "FCC"]}
 INTEGER = ["--layers", "--lx", "--lz", "--seed", "--n-blocks"]
 NOT_A_NUMBER = ["abc", "", "1e", "nan", "NaN", "inf", "-inf", "0x", "1,5", "1..2", "1 ", "--", "e5", "1e999"]
 NOT_AN_INTEGER = ["1.0", "1e3", "0x10", "4.5", "ten", "", "5 "]

@@ -123,3 +123,17 @@ def test_spheres_above_the_grid_grow_it(tmp_path):
         for n in ("timeseries/t", "timeseries/ke_per_particle", "final_state/pos", "final_state/vel",
                   "profiles/fine/vx"):
             assert np.array_equal(fa[n][()], fb[n][()], equal_nan=True), n
+
+
+def test_full_overlap_sweeps_find_none(tmp_path):
+    """--check-overlaps-every: sweeps of all pairs and the base, independent of the cells and
+    lists the prediction uses; a missed collision would leave an overlap."""
+    for name, args in {"chute": ["--layers", "4", "--t-start", "1", "--t-avg-start", "2", "--t-end", "20"],
+                       "box": ["--geometry", "box", "--n", "500", "--nu", "0.5", "--e", "1",
+                               "--t-avg-start", "1", "--t-end", "10"]}.items():
+        out = tmp_path / f"{name}.h5"
+        r = run(["--out", out, "--check-overlaps-every", "0.5", "--quiet"] + args)
+        assert r.returncode == 0, r.stderr
+        with h5py.File(out, "r") as f:
+            assert f.attrs["n_overlap_sweeps"] == 2 * int(args[-1])
+            assert 0.0 <= f.attrs["max_overlap_sweep"] < 1e-9
