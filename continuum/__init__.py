@@ -10,6 +10,8 @@ newton        damped Newton with a banded finite-difference Jacobian
 solver        FiPy finite-volume discretisation of Eqs. 36-38 and the steady solve
 continuation  continuation in theta / hold-up, the other branch, the Picard drift measured
 profile_io    profile files (docs/data-format.md §3)
-cli, plot     `python -m continuum solve`, and its PNG
+cli, plot     `python -m continuum solve | grid-map | sweep`, and the solution's PNG
+grid_map      map file: error against 3200 cells and solve time per closure and cell count
+sweep         map file: steady solutions over theta x hold-up by continuation, or why not
 bench         `python -m continuum.bench`
 """

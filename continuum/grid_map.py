@@ -318,18 +318,24 @@ def build_map(closures: Sequence[str], cells: Sequence[int], ref_cells: int, the
     wall = time.perf_counter() - t_start
     case = f"theta = {theta:g} deg, e = {e:g}, N_A = {holdup:g}, {describe_base(base)}"
     best = choose(rows, bound, ref_cells)
-    at_default = {r.closure: r.worst() for r in rows if r.cells == default_cells}
     if best is None:
         choice = (f"no cell count below {ref_cells} reaches a worst max error < {bound:g} % for every "
                   f"closure; the default stays {default_cells} cells")
     else:
-        verdict = ("keeps the default" if best == default_cells else
-                   f"{'is cheaper than' if best < default_cells else 'is finer than'} the default "
+        verdict = (f"the CLI default (`solve --cells`) is {default_cells}" if best == default_cells
+                   else f"{'cheaper' if best < default_cells else 'finer'} than the CLI default "
                    f"{default_cells}")
+        worst_at = lambda n: ", ".join(f"{r.closure} {r.worst():.2g} %" for r in rows  # noqa: E731
+                                       if r.cells == n)
+        t_at = {n: sum(r.seconds for r in rows if r.cells == n) for n in (best, BASELINE_CELLS)}
+        ratio = (f"; solve time at {best} cells / at {BASELINE_CELLS} cells, summed over the "
+                 f"closures: {t_at[best] / t_at[BASELINE_CELLS]:.2f}"
+                 if best != BASELINE_CELLS and t_at[BASELINE_CELLS] > 0 else "")
         choice = (f"{best} cells: the fewest whose worst bulk max relative deviation (over v_x, T, "
                   f"nu, P, Gamma) from the {ref_cells}-cell solution is below {bound:g} % for every "
-                  f"closure; {verdict} (worst error at {default_cells} cells: "
-                  + ", ".join(f"{k} {v:.3g} %" for k, v in at_default.items()) + ")")
+                  f"closure; {verdict}. Worst error at {best} cells: {worst_at(best)}"
+                  + (f"; at {BASELINE_CELLS} cells: {worst_at(BASELINE_CELLS)}"
+                     if best != BASELINE_CELLS else "") + ratio)
     findings = [f"case: {case}; every closure converges there (dense branch, Newton from the "
                 "dense guess), so all cell counts are compared on the same solution"]
     for cl in closures:

@@ -522,7 +522,14 @@ def existence_findings(closure: str, res: dict[Params, PointResult], thetas: Seq
         gaps = len(ok) != round((max(ok) - min(ok)) / (thetas[1] - thetas[0] if len(thetas) > 1
                                                         else 1.0)) + 1
         parts.append(f"N_A {h:g}: theta {min(ok):g}-{max(ok):g}" + (" (with gaps)" if gaps else ""))
-    return [head, f"{closure}: existence region (grid points with a solution): " + "; ".join(parts)]
+    by_branch = []
+    for b in ("dense", "dilute"):
+        ts = sorted({p[0] for p, r in res.items()
+                     if r.outcome == "solution" and r.numbers.get("branch") == b})
+        by_branch.append(f"{b} (max nu {'>=' if b == 'dense' else '<'} 0.3) at theta "
+                         + (f"{ts[0]:g}-{ts[-1]:g} deg" if ts else "nowhere"))
+    return [head, f"{closure}: existence region (grid points with a solution): " + "; ".join(parts),
+            f"{closure}: the solutions are " + ", ".join(by_branch)]
 
 
 COLOURS = {"solution": "#2ca02c", "nu_beyond_range": "#98df8a", "turning_point": "#ff7f0e",
@@ -538,7 +545,7 @@ def plot(all_res: dict[str, dict[Params, PointResult]], thetas: Sequence[float],
     from matplotlib.patches import Patch
 
     k = len(all_res)
-    fig, axes = plt.subplots(1, k, figsize=(4.2 * k + 1.5, 4.0), squeeze=False)
+    fig, axes = plt.subplots(1, k, figsize=(4.2 * k + 2.3, 4.0), squeeze=False)
     cmap = ListedColormap([COLOURS[o] for o in OUTCOMES])
     dt = thetas[1] - thetas[0] if len(thetas) > 1 else 1.0
     dh = holdups[1] - holdups[0] if len(holdups) > 1 else 1.0
@@ -558,7 +565,7 @@ def plot(all_res: dict[str, dict[Params, PointResult]], thetas: Sequence[float],
                               label="dilute branch (max nu < 0.3)"))
     fig.legend(handles=handles, loc="center right", fontsize=8)
     fig.suptitle(title, fontsize=10)
-    fig.tight_layout(rect=(0, 0, 1 - 1.4 / (4.2 * k + 1.5), 1))
+    fig.tight_layout(rect=(0, 0, 1 - 2.2 / (4.2 * k + 2.3), 1))
     save_figure(fig, path)
     plt.close(fig)
 
@@ -568,7 +575,7 @@ def build_map(closures: Sequence[str], thetas: Sequence[float], holdups: Sequenc
               log: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Sweep every closure, write continuum_sweep.json and .png into out_dir; returns the map."""
     load0 = load_average()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     all_res, rows, findings, times = {}, [], [], {}
     for cl in closures:
         t1 = time.perf_counter()
@@ -578,7 +585,7 @@ def build_map(closures: Sequence[str], thetas: Sequence[float], holdups: Sequenc
         findings += existence_findings(cl, all_res[cl], thetas, holdups)
     wall = time.perf_counter() - t0
     findings.append("sweep time: " + ", ".join(f"{c} {s:.0f} s" for c, s in times.items())
-                    + f"; total {wall:.0f} s wall on one core")
+                    + f"; total {wall:.0f} s wall ({time.process_time() - c0:.0f} s CPU) on one core")
     case = f"e = {e:g}, {describe_base(base)}, {cells} cells"
     m = {"map": "continuum_sweep",
          "title": (f"Continuum steady solutions over theta {thetas[0]:g}-{thetas[-1]:g} deg x "
@@ -605,7 +612,8 @@ def add_arguments(p: argparse.ArgumentParser, default_cells: int) -> None:
     p.add_argument("--holdup", type=float, nargs=2, default=[5.0, 20.0], metavar=("LO", "HI"),
                    help="hold-up range N_A, particles per d^2, default 5 20")
     p.add_argument("--dtheta", type=float, default=1.0, help="theta spacing, degrees, default 1")
-    p.add_argument("--dholdup", type=float, default=2.5, help="hold-up spacing, d^-2, default 2.5")
+    p.add_argument("--dholdup", type=float, default=5.0, help="hold-up spacing, d^-2, default 5 "
+                   "(the default sweep, 3 closures x 16 x 4 points, takes ~6 min CPU)")
     p.add_argument("--e", type=float, default=0.9, help="restitution coefficient, default 0.9")
     p.add_argument("--base-bc", choices=("measured", "johnson-jackson"), default="johnson-jackson",
                    help="base condition, default the predictive Johnson-Jackson wall (a measured "
