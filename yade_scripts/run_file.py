@@ -21,6 +21,11 @@ if REPO not in sys.path:
     sys.path.insert(0, REPO)  # the shared contract/ package
 from contract.profile_file import SCHEMA_VERSION  # noqa: E402  (one definition, docs/data-format.md)
 _COMP = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
+# Rows per chunk of the /contacts datasets.  Every append recompresses the last, partly filled
+# chunk: at 8192 rows a dilute flow (~65 contacts a frame) recompressed ~4000 rows per dataset
+# and frame, 16 ms of the 18 ms a frame took; at 1024 a frame takes ~7 ms and the file is
+# smaller (fewer leaked chunk copies).  Values are the same; see skip_map.py.
+CONTACT_CHUNK = 1024
 SERIES_FIELDS = {"t": np.float64, "ke_per_particle": np.float64, "n_contacts": np.int64,
                  "vx_mean": np.float64}
 CONTACT_FIELDS = {  # name: (trailing shape, dtype)
@@ -42,12 +47,16 @@ def _attr(v: object) -> object:
     return v
 
 
-def create(path: str, attrs: Mapping[str, object], base_pos: np.ndarray, n_flow: int) -> None:
+def create(path: str, attrs: Mapping[str, object], base_pos: np.ndarray, n_flow: int,
+           contact_chunk: int = CONTACT_CHUNK, compress: bool = True) -> None:
     """New file with all groups and empty extendible datasets; `complete` false.
+    compress False: no gzip/shuffle filters (docs/data-format.md section 0 asks for them; only
+    for measurements, skip_map.py).
 
     The free-space manager persists across open/close: every append rewrites the last, partly
     filled compressed chunk of each contact dataset, and without it the old copies leak (a
     972-sphere run file was 2.3 times its stored data)."""
+    comp = _COMP if compress else {}
     with h5py.File(path, "w", locking=False, fs_strategy="fsm", fs_persist=True) as f:
         for k, v in attrs.items():
             f.attrs[k] = _attr(v)
@@ -57,18 +66,18 @@ def create(path: str, attrs: Mapping[str, object], base_pos: np.ndarray, n_flow:
         f.create_dataset("base/pos", data=np.asarray(base_pos, dtype=np.float64))
         ts = f.create_group("timeseries")
         for name, dt in SERIES_FIELDS.items():
-            ts.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dt, chunks=(1024,), **_COMP)
+            ts.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dt, chunks=(1024,), **comp)
         sn = f.create_group("snapshots")
-        sn.create_dataset("t", shape=(0,), maxshape=(None,), dtype=np.float64, chunks=(1024,), **_COMP)
+        sn.create_dataset("t", shape=(0,), maxshape=(None,), dtype=np.float64, chunks=(1024,), **comp)
         for name in ("pos", "pos_unwrapped", "vel"):
             sn.create_dataset(name, shape=(0, n_flow, 3), maxshape=(None, n_flow, 3),
-                              dtype=np.float64, chunks=(1, n_flow, 3), **_COMP)
+                              dtype=np.float64, chunks=(1, n_flow, 3), **comp)
         c = f.create_group("contacts")
         c.create_dataset("frame_offset", data=np.zeros(1, dtype=np.int64), maxshape=(None,),
-                         chunks=(1024,), **_COMP)
+                         chunks=(1024,), **comp)
         for name, (tail, dt) in CONTACT_FIELDS.items():
             c.create_dataset(name, shape=(0,) + tail, maxshape=(None,) + tail, dtype=dt,
-                             chunks=(8192,) + tail, **_COMP)
+                             chunks=(int(contact_chunk),) + tail, **comp)
 
 
 def _append(ds: h5py.Dataset, data: np.ndarray) -> None:

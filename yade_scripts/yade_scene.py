@@ -15,6 +15,13 @@ from yade.wrapper import (Bo1_Sphere_Aabb, ForceResetter, Ig2_Sphere_Sphere_ScGe
 import contact_law
 
 DENSITY = 6.0 / math.pi  # mass 1 for diameter 1
+# The base spheres are fixed and touch their neighbours: without a mask the collider keeps every
+# base-base pair (400 of about 6300 interactions at 972 spheres) and the interaction loop tests
+# their geometry at every step, for forces on bodies that are never integrated.  YADE skips a
+# pair whose groupMasks are equal and share a bit with the collider's avoidSelfInteractionMask;
+# flowing spheres keep groupMask 1 (shares bit 1 with the base: flow-base pairs stay).
+BASE_MASK = 0b11
+SELF_AVOID_MASK = 0b10
 
 
 def materials(O, k: float, gamma: float) -> tuple[int, int]:
@@ -31,11 +38,14 @@ def materials(O, k: float, gamma: float) -> tuple[int, int]:
 
 
 def add_spheres(O, centres: np.ndarray, material: int, fixed: bool,
-                velocities: np.ndarray | None = None) -> list[int]:
-    """Spheres of diameter 1; moving ones get all rotations blocked (no torque on smooth spheres)."""
+                velocities: np.ndarray | None = None, skip_base_pairs: bool = True) -> list[int]:
+    """Spheres of diameter 1; moving ones get all rotations blocked (no torque on smooth spheres).
+    skip_base_pairs: fixed spheres get BASE_MASK (see there)."""
     ids = []
     for n, c in enumerate(centres):
         b = yu.sphere(tuple(float(x) for x in c), 0.5, material=material, fixed=fixed)
+        if fixed and skip_base_pairs:
+            b.groupMask = BASE_MASK
         if not fixed:
             b.state.blockedDOFs = "XYZ"
             if velocities is not None:
@@ -50,16 +60,24 @@ def set_cell(O, lx: float, ly: float, lz: float) -> None:
 
 
 def engines(verlet_dist: float, gravity: np.ndarray, scheduler_cmd: str, progress_cmd: str,
-            progress_every: float) -> tuple[list, PyRunner, NewtonIntegrator]:
+            progress_every: float, skip_base_pairs: bool = True,
+            target_interv: int | None = None) -> tuple[list, PyRunner, NewtonIntegrator]:
     """Only what the scene needs.  The scheduler (sampling, checks, gravity switch) sits between
     the force computation and the integrator, where positions x(t), leapfrog velocities
     v(t - dt/2) and contact forces are mutually consistent (the forces were computed from them);
-    it re-arms itself for the next due iteration, so no Python runs in between."""
+    it re-arms itself for the next due iteration, so no Python runs in between.
+    skip_base_pairs: the collider drops base-base pairs (BASE_MASK); target_interv: the
+    collider's targetInterv (None: YADE's default, 100 steps between runs of the collider)."""
+    collider = InsertionSortCollider([Bo1_Sphere_Aabb()], verletDist=verlet_dist)
+    if skip_base_pairs:
+        collider.avoidSelfInteractionMask = SELF_AVOID_MASK
+    if target_interv is not None:
+        collider.targetInterv = int(target_interv)
     scheduler = PyRunner(command=scheduler_cmd, iterPeriod=1, initRun=True)
     newton = NewtonIntegrator(damping=0.0, gravity=tuple(float(g) for g in gravity))
     eng = [
         ForceResetter(),
-        InsertionSortCollider([Bo1_Sphere_Aabb()], verletDist=verlet_dist),
+        collider,
         InteractionLoop([Ig2_Sphere_Sphere_ScGeom()], [Ip2_ViscElMat_ViscElMat_ViscElPhys()],
                         [Law2_ScGeom_ViscElPhys_Basic()]),
         scheduler,
