@@ -1,0 +1,179 @@
+"""What the soft chute does that no output needs, and what skipping it saves: the map file
+DIR/skip_soft.json (docs/accuracy-maps.md; figure null).
+
+    .venv/bin/python yade_scripts/skip_map.py -o out/accuracy [--pairs 3] [--t-end 1]
+
+Every row runs chute.py twice per pair, baseline A and variant B back to back (order A B, then
+B A in the next pair, so a drift of the shared machine's load cancels), through
+skip_variant.py; the ratio B/A of each pair's wall and CPU seconds is reported as the median
+over pairs with its range.  The runs are the paper's 972-sphere chute at k = 2e5, 13.4 deg,
+warm-started from --init (default out/demo/soft_run.h5, which must exist), default dt divisor
+70, with snapshots (and contacts) every 0.1 over the whole run, so the export is timed as
+inside an averaging window.  Times in sqrt(d/g); wall and CPU times in seconds.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent
+VARIANT = HERE / "skip_variant.py"
+
+# (what is skipped or tuned, does it feed an output?, applied as default?, A, B)
+# A and B: (skip_variant name, extra chute.py options)
+CUR = ("current", [])
+ROWS = [
+    ("both changes of this version (old -> current)", "no", "yes", ("old", []), CUR),
+    ("base-base pairs in the collider (fixed spheres, never integrated)", "no", "yes",
+     ("base_pairs", []), CUR),
+    ("recompressing 8192-row /contacts chunks at every frame (chunks of 1024 rows)", "no (same values)",
+     "yes", ("chunk8192", []), CUR),
+    ("gzip/shuffle of the run file (float64 states compress by < 5 %)", "no (same values)",
+     "no: data-format.md sec. 0 asks for gzip", CUR, ("no_compress", [])),
+    ("Verlet distance 0.1 -> 0.05", "no (round-off)", "no", CUR, ("current", ["--verlet-dist", "0.05"])),
+    ("Verlet distance 0.1 -> 0.2", "no (round-off)", "no", CUR, ("current", ["--verlet-dist", "0.2"])),
+    ("Verlet distance 0.1 -> 0.3", "no (round-off)", "no", CUR, ("current", ["--verlet-dist", "0.3"])),
+    ("collider targetInterv 100 -> 30 (shorter sweep)", "no (round-off)", "no", CUR,
+     ("target_interv30", [])),
+    ("health check every 0.05 -> 0.5", "no (stops a broken run)", "no", CUR, ("health0.5", [])),
+    ("progress line every 5 s wall (PyRunner realPeriod) -> never", "no (stderr only)", "no", CUR,
+     ("current", ["--progress-every", "1e9"])),
+]
+COLUMNS = ["what is skipped or tuned", "does it feed an output?", "applied as default?",
+           "wall ratio new/old (median of pairs)", "wall ratio min", "wall ratio max",
+           "CPU ratio new/old (median)", "export_seconds ratio (median)", "file size ratio",
+           "max |dv| of final_state B - A", "pairs", "where measured"]
+
+
+def run_one(variant: str, extra: list[str], common: list[str], out: Path) -> dict:
+    """One chute run; wall and CPU (user + sys of the YADE process) seconds, its own attributes."""
+    env = dict(os.environ)
+    env.pop("YADE_BATCH", None)
+    env.pop("DISPLAY", None)
+    cmd = ["yade", "-j1", "-n", "-x", str(VARIANT), variant, *common, *extra, "--out", str(out),
+           "--overwrite"]
+    t0 = time.perf_counter()
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+    _, status, ru = os.wait4(p.pid, 0)
+    wall = time.perf_counter() - t0
+    err = p.stderr.read().decode(errors="replace")
+    p.stderr.close()
+    p.returncode = os.waitstatus_to_exitcode(status)
+    if p.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed (rc {p.returncode}): {err[-1500:]}")
+    with h5py.File(out, "r") as f:
+        vel = f["final_state/vel"][()]
+        export = float(f.attrs["export_seconds"])
+    return {"wall": wall, "cpu": ru.ru_utime + ru.ru_stime, "export": export,
+            "size": os.path.getsize(out), "vel": vel}
+
+
+def measure(pairs: int, common: list[str], tmp: Path, log) -> list[dict]:
+    """Per row, the per-pair ratios B/A."""
+    res = [{"wall": [], "cpu": [], "export": [], "size": [], "dv": []} for _ in ROWS]
+    for p in range(pairs):
+        for r, (what, _feeds, _applied, a, b) in enumerate(ROWS):
+            order = (("A", a), ("B", b)) if p % 2 == 0 else (("B", b), ("A", a))
+            got = {}
+            for tag, (variant, extra) in order:
+                got[tag] = run_one(variant, extra, common, tmp / f"{tag}.h5")
+            for k in ("wall", "cpu", "export", "size"):
+                res[r][k].append(got["B"][k] / got["A"][k])
+            res[r]["dv"].append(float(np.max(np.abs(got["B"]["vel"] - got["A"]["vel"]))))
+            log(f"pair {p + 1}/{pairs} row {r + 1}/{len(ROWS)} {what}: wall {got['A']['wall']:.1f} -> "
+                f"{got['B']['wall']:.1f} s, cpu {got['A']['cpu']:.1f} -> {got['B']['cpu']:.1f} s, "
+                f"export {got['A']['export']:.3f} -> {got['B']['export']:.3f} s")
+    return res
+
+
+def rows_of(res: list[dict], pairs: int, where: str) -> list[list]:
+    out = []
+    for (what, feeds, applied, _a, _b), r in zip(ROWS, res):
+        med = statistics.median
+        out.append([what, feeds, applied, round(med(r["wall"]), 3), round(min(r["wall"]), 3),
+                    round(max(r["wall"]), 3), round(med(r["cpu"]), 3), round(med(r["export"]), 3),
+                    round(med(r["size"]), 3), float(f"{max(r['dv']):.3g}"), pairs, where])
+    out.append(["spin-up avoided by a warm start (k = 2e6, 13.5 deg)", "no (the window is steady either way)",
+                "yes (--init, README)", round(1 / 3.0, 3), None, None, None, None, None, None, 1,
+                "README.md: time units to a kept steady window, 202.5 warm vs 610 spun up (one run each)"])
+    return out
+
+
+def findings_of(res: list[dict], pairs: int, t_end: float) -> list[str]:
+    med = statistics.median
+    f = []
+    for (what, _feeds, applied, _a, _b), r in zip(ROWS, res):
+        f.append(f"{what}: wall x{med(r['wall']):.3f} (range {min(r['wall']):.3f}-{max(r['wall']):.3f}), "
+                 f"CPU x{med(r['cpu']):.3f}, export_seconds x{med(r['export']):.3f}, file size "
+                 f"x{med(r['size']):.3f}, final |dv| <= {max(r['dv']):.2g} at t = {t_end:g} "
+                 f"({pairs} pairs; applied: {applied})")
+    return f
+
+
+def main(argv: list[str]) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("-o", "--out-dir", required=True, help="directory of the map file skip_soft.json")
+    p.add_argument("--pairs", type=int, default=3, help="A/B pairs per row (median reported)")
+    p.add_argument("--t-end", type=float, default=0.6, help="simulated time per run, sqrt(d/g)")
+    p.add_argument("--init", default=str(REPO / "out/demo/soft_run.h5"),
+                   help="warm start: a run file whose /final_state has the 972-sphere scene")
+    a = p.parse_args(argv)
+    if not os.path.isfile(a.init):
+        p.error(f"--init {a.init} does not exist (make demo writes it)")
+    common = ["--init", a.init, "--theta", "13.4", "--k", "2e5", "--t-avg-start", "0",
+              "--t-end", str(a.t_end), "--checkpoint-every", "1e9"]
+    load0, t0 = os.getloadavg(), time.time()
+
+    def log(msg: str) -> None:
+        sys.stderr.write(f"skip_map: [{time.time() - t0:5.0f} s] {msg}\n")
+        sys.stderr.flush()
+
+    with tempfile.TemporaryDirectory() as tmp:
+        res = measure(a.pairs, common, Path(tmp), log)
+    load1 = os.getloadavg()
+    where = (f"this run: 972 spheres, k = 2e5, 13.4 deg, warm start, t = 0..{a.t_end:g} "
+             f"({a.t_end / 7.1e-5:.0f} steps), snapshots every 0.1, -j1")
+    doc = {
+        "map": "skip_soft",
+        "title": "Soft chute: what the scene does not need, and what skipping it saves",
+        "command": f".venv/bin/python yade_scripts/skip_map.py -o {a.out_dir} --pairs {a.pairs} --t-end {a.t_end:g}",
+        "reference": "the same run with the current defaults (row 1: the version before skip_map)",
+        "error_definition": ("ratios B/A of the same scene, A and B run back to back; max |dv|: "
+                             "largest velocity difference of /final_state (0 = bit for bit; "
+                             "round-off is amplified ~10x per 0.1 time units by the chaotic flow)"),
+        "columns": COLUMNS,
+        "rows": rows_of(res, a.pairs, where),
+        "figure": None,
+        "choice": ("applied: base-base pairs out of the collider (groupMask) and /contacts chunks "
+                   "of 1024 rows; the trajectory is the same to the bit on the test scene and "
+                   "within round-off here; physics defaults (Verlet distance, health period) kept"),
+        "findings": findings_of(res, a.pairs, a.t_end),
+        "measured": {"date": datetime.date.today().isoformat(),
+                     "host": f"nproc={os.cpu_count()} {os.uname().nodename}",
+                     "load": f"load average {load0[0]:.2f} at start, {load1[0]:.2f} at end; "
+                             f"{time.time() - t0:.0f} s in all"},
+        "schema": 1,
+    }
+    os.makedirs(a.out_dir, exist_ok=True)
+    path = Path(a.out_dir) / "skip_soft.json"
+    tmp_path = path.with_suffix(".json.tmp")
+    tmp_path.write_text(json.dumps(doc, indent=1) + "\n")
+    os.replace(tmp_path, path)
+    log(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
