@@ -10,7 +10,7 @@
 # The baseline predates the fluid start: its boxes start from fcc, which melts at nu = 0.3 and
 # 0.4 but stays a crystal at 0.5, so at 0.5 it is compared on the crystal case only.
 # BENCH_LONG=1 adds two long cases (a few minutes each), BENCH_LONG=only runs only them: a chute
-# run of ~1e8 events with a full overlap sweep every 10 time units, and an elastic fluid box of
+# run at 13.5 deg of ~1e8 events with a full overlap sweep every 10 time units, and an elastic fluid box of
 # ~1e8 collisions with its relative energy drift.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -55,7 +55,7 @@ long_case() {   # label, options: the done line's figures
     local t0 t1 line
     t0=$(date +%s.%N)
     # shellcheck disable=SC2086
-    line=$("$exe" --out "$tmp/long.h5" --overwrite $2 2>&1 | grep "edchute: done")
+    line=$("$exe" --out "$tmp/long.h5" --overwrite $2 2>&1 | grep -E "edchute: (done|stopped|error)" || true)
     t1=$(date +%s.%N)
     echo "$1: $(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.0f s", b - a }')"
     echo "    ${line#edchute: }"
@@ -87,8 +87,9 @@ for c in $(seq 0 $((ncase - 1))); do
 done
 fi
 if [ -n "${BENCH_LONG:-}" ]; then
-    long_case "long: chute 972 spheres theta=14.5, t in [0, 4000] (~1e8 events), full overlap sweep every 10" \
-        "--t-avg-start 100 --t-end 4000 --checkpoint-every 100 --check-overlaps-every 10 --dt-sample 1"
+    # 13.5 deg: steady from the energetic start (at 14.5 this start runs away near t ~ 650)
+    long_case "long: chute 972 spheres theta=13.5, t in [0, 6500] (~1e8 events), full overlap sweep every 10" \
+        "--theta 13.5 --t-avg-start 100 --t-end 6500 --checkpoint-every 100 --check-overlaps-every 10 --dt-sample 1"
     long_case "long: elastic fluid box N=1372 nu=0.5, t in [0, 3600] (~1e8 collisions)" \
         "--geometry box --n 1372 --nu 0.5 --e 1 --t-avg-start 5 --t-end 3600 --dt-sample 10 --n-blocks 2 --checkpoint-every 1000 --check-overlaps-every 100"
 fi

@@ -259,7 +259,8 @@ static void end_spin_up(Run *R, double t, double ke)
 static void verdict_text(const Run *R, char *out, size_t n)
 {
     const SteadyCheck *c = &R->st.last;
-    if (!R->S.switched) snprintf(out, n, "spin-up");
+    if (R->S.geo == GEO_BOX) snprintf(out, n, "box");
+    else if (!R->S.switched) snprintf(out, n, "spin-up");
     else if (R->st.n_checks == 0) snprintf(out, n, "steady? (first check at t=%.4g)", R->t_switch + R->S.P.steady_window);
     else snprintf(out, n, "%s%s (KE drift %+.1f%% +- %.1f%%)", R->window_open ? "averaging, " : "", steady_name(c->verdict),
                   100.0 * c->ke.drift / c->ke.mean, 100.0 * c->ke.err / c->ke.mean);
