@@ -350,6 +350,9 @@ def build_map(closures: Sequence[str], cells: Sequence[int], ref_cells: int, the
                     order = math.log(a.worst() / b.worst()) / math.log(b.cells / a.cells)
                     findings.append(f"{cl}: observed order of the worst max error between {a.cells} "
                                     f"and {b.cells} cells: {order:.2f}")
+    for r in rows:
+        if r.cells == ref_cells:
+            findings.append(f"{r.closure}: {r.note}")
     findings.append(f"whole map: {wall:.1f} s wall on one core")
     m = {"map": "continuum_grid", "title": f"Continuum grid: error and solve time vs cells ({case})",
          "command": command, "reference": (f"{ref_cells} cells, same closure and case, Newton to a scaled residual "

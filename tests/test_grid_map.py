@@ -104,8 +104,11 @@ def test_map_file_on_a_tiny_case(tmp_path, capsys):
     for r in m["rows"]:
         if r[1] == 96:
             assert r[worst] == 0.0 and "reference" in r[-1]
+        elif r[worst] is None:   # gd99 at 24 cells: Newton from the guess fails, and says so
+            assert r[0] == "gd99" and r[-1].startswith("no solution")
         else:
             assert r[worst] > 0.0
+    assert all(r[worst] is not None for r in m["rows"] if r[0] == "jr85")
     assert m["chosen_cells"] in (24, 48, None)
     assert "96 cells" in m["reference"] and m["measured"]["host"].startswith("nproc=")
     assert not list(out.glob("*.tmp*"))
