@@ -44,6 +44,9 @@ def add_parser(sub) -> None:
     tc.add_argument("--tc", type=_positive, nargs="+", default=None, help="t_c values [1e-2 … 1e-6], √(d/g)")
     tc.add_argument("--modes", nargs="+", choices=("particle", "pair"), default=["particle", "pair"])
     tc.add_argument("--t-max", type=_positive, default=1500.0, help="end of a run that never becomes steady [1500]")
+    tc.add_argument("--spin-up-tc", type=_positive, nargs="*", default=[1e-2, 1e-3],
+                    help="t_c values also run with the paper's protocol (spin-up, until steady, t ≤ 3000), "
+                    "particle mode [1e-2 1e-3]; none: no such runs")
     tc.add_argument("--run-args", default="", help="more edchute options for every run, one string "
                     "(e.g. \"--steady-window 50 --block-length 10\" for a small scene)")
     tc.add_argument("-o", "--output", required=True, help="map directory")
@@ -129,7 +132,9 @@ def run(args: argparse.Namespace) -> int:
         from . import accuracy_tc as m
         ps = m.build(runs, args.init, args.theta, args.t_max, tuple(args.tc or m.TCS), tuple(args.modes),
                      shlex.split(args.run_args))
-        path = m.make_map(ps, out, cmd, args.init, args.theta)
+        spin = m.build_spinup(runs, args.theta, 3000.0, tuple(args.spin_up_tc), shlex.split(args.run_args)) \
+            if "particle" in args.modes else {}
+        path = m.make_map(ps, out, cmd, args.init, args.theta, spin)
     elif args.map == "soft-dt":
         from . import accuracy_soft_dt as m
         if not args.t_end > args.t_avg_start:

@@ -54,8 +54,23 @@ def build(runs: str, init: str, theta: float, t_max: float, tcs: Sequence[float]
     return out
 
 
+def build_spinup(runs: str, theta: float, t_max: float, tcs: Sequence[float],
+                 extra: Sequence[str] = ()) -> dict[float, Profile]:
+    """The paper's own protocol (Sec. II: energetic spin-up, then θ, until steady) in particle
+    mode, for the t_c whose fate the warm start may not settle: a warm start from a steady state
+    at t_c = 1e-5 is not how the paper ran them."""
+    out = {}
+    for tc in tcs:
+        path = os.path.join(runs, f"tc_spinup_particle_{tc:g}.h5")
+        cmd = [str(EDCHUTE), "--theta", repr(theta), "--tc", repr(tc), "--until-steady", "--t-max", repr(t_max),
+               "--out", path, "--overwrite", "--quiet", *extra]
+        run_once(cmd, path, log=path + ".log")
+        out[tc] = load(path)
+    return out
+
+
 def make_map(ps: dict[tuple[str, float], Profile], out_dir: str, command_line: str, init: str,
-             theta: float) -> str:
+             theta: float, spinup: dict[float, Profile] | None = None) -> str:
     modes = sorted({m for m, _ in ps}, key=lambda m: MODES.index(m) if m in MODES else 9)
     cols = ["TC mode", "t_c", "fate", "forced elastic [%]", "paper: fate, forced elastic [%]", "KE/N",
             "t reached"] + [f"{q} RMS (stat) [%]" for q in QUANTITIES] + ["wall [s]"]
@@ -79,6 +94,23 @@ def make_map(ps: dict[tuple[str, float], Profile], out_dir: str, command_line: s
         fates = ", ".join(f"{tc:g}: {fate(ps[(mode, tc)])} ({forced_elastic_percent(ps[(mode, tc)]):.2g} %)"
                           for tc in sorted(tcs, reverse=True))
         findings.append(f"{mode} mode, t_c: fate (forced-elastic fraction): {fates}.")
+        fr = [(tc, forced_elastic_percent(ps[(mode, tc)])) for tc in tcs if fate(ps[(mode, tc)]) == "steady"]
+        fr = [(a, b) for a, b in fr if b > 0]
+        if len(fr) >= 2:
+            slope = float(np.polyfit(np.log([a for a, _ in fr]), np.log([b for _, b in fr]), 1)[0])
+            findings.append(f"{mode} mode: forced-elastic fraction ∝ t_c^{slope:.2f} over the steady runs")
+    for tc, p in sorted((spinup or {}).items(), reverse=True):
+        f = fate(p)
+        ke = float(p.attrs.get("steady_ke_mean", math.nan)) if f == "steady" else float(p.timeseries["ke_per_particle"][-1])
+        paper = PAPER.get(tc)
+        rows.append(["particle, paper's spin-up", f"{tc:g}", f, pct(forced_elastic_percent(p), 3),
+                     f"{paper[0]}, {paper[1]:g}" if paper else None, pct(ke, 2),
+                     pct(float(p.attrs.get("t_reached", math.nan)), 1)] + [None] * len(QUANTITIES)
+                    + [pct(float(p.attrs.get("wall_seconds", math.nan)), 1)])
+        findings.append(f"t_c = {tc:g} with the paper's protocol (spin-up at 30° to KE/N 50, then {theta:g}°, "
+                        f"until steady or t = {float(p.attrs.get('t_max', math.nan)):g}): {f}, "
+                        f"{forced_elastic_percent(p):.2g} % forced elastic, t reached {float(p.attrs.get('t_reached', math.nan)):g}"
+                        + (f" ({p.attrs.get('stop_reason')})" if str(p.attrs.get("stop_reason", "")).strip() else ""))
     for tc, (pf, pfrac) in sorted(PAPER.items(), reverse=True):
         ours = [(m, ps[(m, tc)]) for m in modes if (m, tc) in ps]
         if ours:
@@ -121,10 +153,9 @@ def figure(ps: dict[tuple[str, float], Profile], out_dir: str) -> str:
         t, ke = p.timeseries["t"], p.timeseries["ke_per_particle"]
         a2.plot(t, ke, lw=0.8, ls="-" if mode == "particle" else "--", label=f"{mode} {tc:g}")
     kes = np.concatenate([p.timeseries["ke_per_particle"] for p in ps.values()])
-    kes = kes[np.isfinite(kes)]
-    if kes.size:
-        lo, hi = np.percentile(kes, [0.5, 99.5])
-        a2.set_ylim(max(0.0, lo - 0.05 * (hi - lo)), hi + 0.05 * (hi - lo))
+    kes = kes[np.isfinite(kes) & (kes > 0)]
+    if kes.size and kes.max() > 3 * np.median(kes):
+        a2.set_yscale("log")      # a runaway next to steady runs: both visible
     a2.set_xlabel("t  [√(d/g)]"); a2.set_ylabel("KE/N  [mgd]"); a2.legend(fontsize=6, ncol=2)
     a2.set_title("kinetic energy from the same steady start")
     fig.tight_layout()

@@ -146,10 +146,11 @@ def run(args) -> int:
             for th in grid(*args.theta_range, args.step):
                 out = os.path.join(args.output, "runs", f"continuum_{cl}_theta{th:g}.h5")
                 os.makedirs(os.path.dirname(out), exist_ok=True)
-                ok = continuum_exists(th, args.holdup, cl, out)
-                pts.append(Point(theta=th, seed=0, verdict="solution" if ok else "no_solution",
+                branch = continuum_exists(th, args.holdup, cl, os.path.abspath(out))
+                ok = branch is not None
+                pts.append(Point(theta=th, seed=0, verdict=f"solution ({branch})" if ok else "no_solution",
                                  cls="steady" if ok else "open", path=out if ok else "", t_reached=math.nan))
-                _say(f"{cl} theta={th:g}: {'solution' if ok else 'no steady solution'}")
+                _say(f"{cl} theta={th:g}: {f'{branch} solution' if ok else 'no steady solution'}")
         res = write_result(js, "continuum", "continuum (Johnson–Jackson wall)", pts, [],
                            {"holdup": args.holdup, "closures": args.closures})
     png = js.replace(".json", ".png")

@@ -112,9 +112,14 @@ class SoftRunner:
         return point_of(out, theta, seed)
 
 
-def continuum_exists(theta: float, holdup: float, closure: str, out: str, e: float = 0.9) -> bool:
-    """Whether `continuum solve` with the predictive (Johnson–Jackson) wall finds a steady solution."""
-    cmd = [sys.executable, "-m", "continuum", "solve", "--theta", repr(theta), "--holdup", repr(holdup),
-           "--e", repr(e), "--closure", closure, "--base-bc", "johnson-jackson", "-o", out]
-    r = subprocess.run(cmd, capture_output=True, text=True, cwd=str(ROOT))
-    return r.returncode == 0
+def continuum_exists(theta: float, holdup: float, closure: str, out: str, e: float = 0.9) -> str | None:
+    """The branch ("dense" or "dilute") on which `continuum solve` with the predictive
+    (Johnson–Jackson) wall finds a steady solution, dense tried first; None if neither has one.
+    Both are tried: above about 16° only the dilute branch exists (continuum sweep)."""
+    for branch in ("dense", "dilute"):
+        cmd = [sys.executable, "-m", "continuum", "solve", "--theta", repr(theta), "--holdup", repr(holdup),
+               "--e", repr(e), "--closure", closure, "--base-bc", "johnson-jackson", "--branch", branch, "-o", out]
+        r = subprocess.run(cmd, capture_output=True, text=True, cwd=str(ROOT))
+        if r.returncode == 0:
+            return branch
+    return None

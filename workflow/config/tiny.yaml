@@ -38,7 +38,7 @@ dense:
 # one thin "thick" layer (6 layers) at a soft k from the spin-up then a stiffer one warm-started
 accuracy:
   maps: [tc, stiffness]
-  tc_args: "--tc 1e-2 1e-4 --modes particle --t-max 120"
+  tc_args: "--tc 1e-2 1e-4 --modes particle --t-max 120 --spin-up-tc"
   tc_run_args: "--steady-window 20 --block-length 4"
 thick:
   layers: [6]
