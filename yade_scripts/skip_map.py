@@ -1,7 +1,7 @@
 """What the soft chute does that no output needs, and what skipping it saves: the map file
 DIR/skip_soft.json (docs/accuracy-maps.md; figure null).
 
-    .venv/bin/python yade_scripts/skip_map.py -o out/accuracy [--pairs 3] [--t-end 1]
+    .venv/bin/python yade_scripts/skip_map.py -o out/accuracy [--pairs 5] [--t-end 1]  (~10 min)
 
 Every row runs chute.py twice per pair, baseline A and variant B back to back (order A B, then
 B A in the next pair, so a drift of the shared machine's load cancels), through
@@ -201,7 +201,7 @@ def findings_of(res: list[dict], pairs: int, t_end: float) -> list[str]:
 def main(argv: list[str]) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("-o", "--out-dir", required=True, help="directory of the map file skip_soft.json")
-    p.add_argument("--pairs", type=int, default=3, help="A/B pairs per row (median reported)")
+    p.add_argument("--pairs", type=int, default=5, help="A/B pairs per row (median reported)")
     p.add_argument("--t-end", type=float, default=1.0, help="simulated time per run, sqrt(d/g)")
     p.add_argument("--init", default=str(REPO / "out/demo/soft_run.h5"),
                    help="warm start: a run file whose /final_state has the 972-sphere scene")
