@@ -29,7 +29,7 @@ if [ -n "$baseline" ]; then
 fi
 labels=("elastic box N=1372 nu=0.3 fluid (after t=5)" "elastic box N=1372 nu=0.4 fluid (after t=5)"
         "elastic box N=1372 nu=0.5 fluid (after t=5)" "elastic box N=1372 nu=0.5 fcc crystal (after t=5)"
-        "chute 972 spheres theta=14.5, t in [20, 40]")
+        "chute 972 spheres theta=14.5 (dense start), t in [20, 40]")
 base_phase=("fluid (fcc melted)" "fluid (fcc melted)" "" "crystal" "same")   # the baseline's phase ("" = no ratio)
 targets=(0 0 1000000 1000000 500000)
 ncase=${#labels[@]}
@@ -39,13 +39,13 @@ opts() {   # case index -> edchute options
         1) echo --geometry box --n 1372 --nu 0.4 --e 1 --t-avg-start 5 --t-end 80 --dt-sample 1 --n-blocks 2 --checkpoint-every 1000;;
         2) echo --geometry box --n 1372 --nu 0.5 --e 1 --t-avg-start 5 --t-end 45 --dt-sample 1 --n-blocks 2 --checkpoint-every 1000;;
         3) echo --geometry box --n 1372 --nu 0.5 --e 1 --t-avg-start 5 --t-end 45 --dt-sample 1 --n-blocks 2 --checkpoint-every 1000 --box-start fcc;;
-        4) echo --t-avg-start 20 --t-end 40 --checkpoint-every 10;;
+        4) echo --spin-up-ke 0 --t-start 10 --t-avg-start 20 --t-end 40 --checkpoint-every 10;;   # the baseline's protocol
     esac
 }
-rate() {   # exe, case -> "collisions/s events/s" (the baseline has no --box-start: fcc is its start)
-    local o
+rate() {   # exe, case -> "collisions/s events/s" (the baseline has no --box-start, fcc being its
+    local o  # start, nor --spin-up-ke, the clock being its only spin-up)
     o=$(opts "$2")
-    if [ "$1" != "$exe" ]; then o=${o/--box-start fcc/}; fi
+    if [ "$1" != "$exe" ]; then o=${o/--box-start fcc/}; o=${o/--spin-up-ke 0/}; fi
     # shellcheck disable=SC2086
     "$1" --out "$tmp/run.h5" --overwrite $o 2>&1 | grep "edchute: done" |
         sed -E 's/.*window: ([0-9.e+]+) collisions\/s, ([0-9.e+]+) events\/s.*/\1 \2/'
