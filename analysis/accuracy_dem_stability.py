@@ -39,7 +39,7 @@ def one(runs: str, init: str, theta: float, k: float, div: float, t_end: float,
         if os.path.exists(stale):
             os.remove(stale)
     cmd = ["yade", "-n", "-x", str(CHUTE), "--theta", repr(theta), "--k", repr(k), "--dt-divisor", repr(div),
-           "--init", init, "--t-avg-start", repr(t_end / 2), "--t-end", repr(t_end), "--n-blocks", "2", *extra, "--out", out]
+           "--init", init, "--t-avg-start", repr(t_end / 2), "--t-end", repr(t_end), "--n-blocks", "2", "--allow-unstable-dt", *extra, "--out", out]
     r = subprocess.run(cmd, capture_output=True, text=True, cwd=str(ROOT))
     errs = [ln for ln in r.stderr.splitlines() if ln.strip() and not ln.startswith(("t = ", "Welcome", "Using", "TCP", "XMLRPC", "Running"))]
     res = {"k": k, "divisor": div, "exit": r.returncode, "message": errs[-1] if errs else ""}
@@ -59,12 +59,13 @@ def inspect(path: str) -> dict:
             a = read_attrs(f)
             ts = f["timeseries"]
             ke = ts["ke_per_particle"][()] if "ke_per_particle" in ts else np.zeros(0)
+            t_last = float(ts["t"][-1]) if "t" in ts and ts["t"].shape[0] else math.nan
             nan_state = any(not np.all(np.isfinite(f[g][d][()])) for g in ("final_state",) if g in f for d in f[g])
             ov = f["contacts/overlap"][()] if "contacts/overlap" in f else np.zeros(0)
     except (OSError, KeyError) as exc:
         return {"file": f"unreadable ({exc})"}
     return {"file": "valid", "stop_reason": str(a.get("stop_reason", "")), "complete": bool(a.get("complete")),
-            "t_reached": float(a.get("t_reached", a.get("t_end", math.nan))),
+            "t_reached": t_last,
             "ke_first": float(ke[0]) if ke.size else math.nan, "ke_last": float(ke[-1]) if ke.size else math.nan,
             "ke_nan": bool(ke.size and not np.all(np.isfinite(ke))), "state_nan": bool(nan_state),
             "max_overlap": float(ov.max()) if ov.size else math.nan, "e_pair": float(a.get("e_pair_clipped", math.nan))}
@@ -105,12 +106,15 @@ def make_map(cases: list[dict], out_dir: str, command_line: str, theta: float, t
         stable = [c["divisor"] for c in sub if fate(c) == "stable"]
         bad = [c for c in sub if fate(c) != "stable"]
         lim = min(stable) if stable else None
-        clean = all(c.get("file") == "valid" and not (c["ke_nan"] or c["state_nan"]) for c in bad)
         findings.append(f"k = {k_name(k)}: stable down to divisor {lim:g}" if lim else f"k = {k_name(k)}: no stable divisor")
-        if bad:
-            where = ", ".join(format(c["divisor"], "g") for c in bad)
-            findings[-1] += (f"; unstable at {where} "
-                             f"({'every one stopped with a valid file and no NaN' if clean else 'NOT all ended cleanly'})")
+        for c in bad:
+            f = fate(c)
+            clean = c.get("file") == "valid" and not (c["ke_nan"] or c["state_nan"])
+            how = ("stopped by its health check at t = " f"{c['t_reached']:.3g}" if f == "stopped by health check" else
+                   f"NOT stopped: KE/N ×{c['ke_last'] / c['ke_first']:.3g} by t = {c['t_reached']:.3g}"
+                   if f == "KE grows without bound" else f)
+            findings.append(f"k = {k_name(k)}, divisor {c['divisor']:g}: {how}; "
+                            + ("valid file, no NaN" if clean else "file NOT clean"))
     return write_map(out_dir, {
         "map": "dem_stability", "title": f"Soft spheres: the DEM time-step stability limit at θ = {theta:g}°",
         "command": command_line,

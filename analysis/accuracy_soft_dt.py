@@ -50,16 +50,25 @@ def cost(p: Profile) -> float:
 
 
 def choose(errs: dict[float, dict], ref_div: float) -> tuple[float | None, str]:
-    """The cheapest (smallest) divisor whose RMS deviation is under BOUND for every quantity."""
-    ok = [d for d in sorted(errs) if d != ref_div and all(math.isfinite(e.rms) and e.rms < BOUND for e in errs[d].values())]
-    if not ok:
-        return None, f"no divisor below {ref_div:g} keeps every bulk RMS deviation under {BOUND:g} %"
-    d = ok[0]
-    worst = max(errs[d].values(), key=lambda e: e.rms)
-    unres = all(not e.resolved for e in errs[d].values())
-    return d, (f"divisor {d:g} is the cheapest with every bulk RMS deviation from divisor {ref_div:g} under "
-               f"{BOUND:g} % (largest {worst.rms:.2f} %, statistical {worst.stat:.2f} %"
-               f"{'; no deviation is resolved above 2 σ' if unres else ''})")
+    """The cheapest divisor from which on every quantity is either under BOUND or not resolved
+    from the reference (deviation ≤ 2 combined σ): below the map's resolution, the runs cannot
+    tell a time-step error from noise, and the deterministic bound is the binary-collision map's."""
+    def ok(e) -> bool:
+        return math.isfinite(e.rms) and (e.rms < BOUND or not e.resolved)
+    good = None
+    for d in sorted(errs, reverse=True):
+        if not all(ok(e) for e in errs[d].values()):
+            break
+        good = d
+    if good is None:
+        return None, f"the largest divisor below {ref_div:g} already deviates from it by more than {BOUND:g} % (resolved)"
+    under = [e for d in errs if d >= good for e in errs[d].values()]
+    unresolved = all(not e.resolved for e in under)
+    smax = max(e.stat for e in under)
+    return good, (f"from divisor {good:g} on, every bulk deviation from divisor {ref_div:g} is "
+                  + (f"within its statistical error (none resolved above 2 σ; σ up to {smax:.1f} %): the time-step "
+                     "error is below this map's resolution, and the binary-collision map bounds it"
+                     if unresolved else f"under {BOUND:g} % or within 2 σ of the statistical error"))
 
 
 def make_map(ps: dict[float, Profile], out_dir: str, command_line: str, init: str, theta: float, k: float) -> str:

@@ -13,7 +13,7 @@ def parse(tmp_path, *args):
 
 def test_defaults_match_the_hard_program(tmp_path):
     ns = parse(tmp_path)
-    assert (ns.theta, ns.theta_start, ns.t_start, ns.e, ns.k, ns.dt_divisor) == (14.5, 30, 100, 0.9, 2e6, 70)
+    assert (ns.theta, ns.theta_start, ns.t_start, ns.e, ns.k, ns.dt_divisor) == (14.5, 30, 100, 0.9, 2e6, 15)
     assert (ns.layers, ns.lx, ns.lz, ns.seed) == (12, 10, 10, 1)
     assert (ns.t_avg_start, ns.t_end, ns.dt_series, ns.dt_snapshot, ns.checkpoint_every) == (100, 600, 0.5, 0.1, 10)
     assert not ns.overwrite and not ns.resume

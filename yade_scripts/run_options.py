@@ -22,6 +22,11 @@ PROG = "chute.py"
 
 # verletDist (in d) chosen by measurement on the 972-sphere chute at k = 2e6: see bench_soft.py.
 DEFAULT_VERLET_DIST = 0.1
+# dt = t_col / DEFAULT_DT_DIVISOR. Chosen from the accuracy maps (python -m analysis accuracy binary
+# and soft-dt, README "Accuracy and stability"): at 15 a binary collision's e is within 0.45 % and
+# its contact time within 0.54 % of the exact Eq. 5 collision at k = 2e5, 2e6, 2e7, and the chute's
+# bulk profiles at k = 2e5 agree with divisor 140 within their statistical error. The paper: 70.
+DEFAULT_DT_DIVISOR = 15.0
 # defaults of the options whose explicit use is checked (docs/data-format.md section 4):
 # their argparse default is None, resolved in validate()
 DEFAULT_THETA_START = 30.0
@@ -119,7 +124,13 @@ def build_parser() -> argparse.ArgumentParser:
       help=f"the spin-up ends at this time at the latest, sqrt(d/g) (default: {DEFAULT_T_START:g})")
     a("--e", type=float, default=0.9, help="restitution coefficient of a pair collision (sets gamma, Eq. 10)")
     a("--k", type=float, default=2e6, help="normal stiffness, mg/d")
-    a("--dt-divisor", type=float, default=70.0, help="dt = t_col / divisor (t_col from Eq. 8)")
+    a("--dt-divisor", type=float, default=DEFAULT_DT_DIVISOR, help="dt = t_col / divisor (t_col from Eq. 8); "
+      ">= 5 (below, one binary collision's e is off by more than 5 %%). The paper uses 70; the default 15 "
+      "is the accuracy maps' choice: a binary collision's e within 0.45 %% and t_col within 0.55 %% at k = 2e5 ... 2e7, chute "
+      "profiles within their statistical error of divisor 140, at 70/15 = 4.7x less cost (README)")
+    a("--allow-unstable-dt", action="store_true", help="stress tests only: accept a --dt-divisor in "
+      "(0, 5), where the integration of a contact becomes inaccurate and then unstable (python -m "
+      "analysis accuracy dem-stability); the run's health checks still stop it")
     a("--layers", type=int, default=12,
       help=f"initial lattice layers of flowing spheres (lx * lz * layers <= {MAX_FLOWING_SPHERES:.0e})")
     a("--lx", type=int, default=10, help="periodic cell length in x (flow), d")
@@ -231,8 +242,8 @@ def validate(ns: argparse.Namespace) -> argparse.Namespace:
         v = getattr(ns, name)
         if not 0.0 <= v < 90.0:
             raise OptionError(f"--{name.replace('_', '-')} must be in [0, 90) degrees, got {v}")
-    if ns.dt_divisor < 5:
-        raise OptionError(f"--dt-divisor must be >= 5, got {ns.dt_divisor}")
+    if not ns.dt_divisor > 0 or (ns.dt_divisor < 5 and not ns.allow_unstable_dt):
+        raise OptionError(f"--dt-divisor must be >= 5 (or > 0 with --allow-unstable-dt), got {ns.dt_divisor}")
     if ns.layers < 1:
         raise OptionError(f"--layers must be >= 1, got {ns.layers}")
     if ns.lx < 3 or ns.lz < 3:
