@@ -14,7 +14,7 @@ VARIANT = YADE_SCRIPTS / "skip_variant.py"
 # contacts from t ~ 0.3, snapshots from t = 1 to 4 (about 5 s per run)
 ARGS = ["--lx", "5", "--lz", "5", "--layers", "4", "--k", "2e5", "--theta", "5", "--theta-start", "5",
         "--spin-up-ke", "0", "--t-start", "0", "--t-avg-start", "1", "--t-end", "4",
-        "--dt-snapshot", "0.1", "--checkpoint-every", "1"]
+        "--dt-snapshot", "0.1", "--checkpoint-every", "1", "--dt-divisor", "70"]
 # Removing base-base pairs reorders YADE's interaction container, so a sphere's contact forces
 # may be summed in another order: ~1 ulp at first, grown by the chaotic flow by ~10x per 0.1
 # time units (972 spheres warm-started: 2e-16 at t = 0.2, 2e-10 at 0.5, 1e-5 at 1 in velocity).

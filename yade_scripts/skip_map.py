@@ -7,8 +7,8 @@ Every row runs chute.py twice per pair, baseline A and variant B back to back (o
 B A in the next pair, so a drift of the shared machine's load cancels), through
 skip_variant.py; the ratio B/A of each pair's wall and CPU seconds is reported as the median
 over pairs with its range.  The runs are the paper's 972-sphere chute at k = 2e5, 13.4 deg,
-warm-started from --init (default out/demo/soft_run.h5, which must exist), default dt divisor
-70, with snapshots (and contacts) every 0.1 over the whole run, so the export is timed as
+warm-started from --init (default out/demo/soft_run.h5, which must exist), dt divisor
+--dt-divisor (70, the paper's, whatever chute.py's default), with snapshots (and contacts) every 0.1 over the whole run, so the export is timed as
 inside an averaging window.  Times in sqrt(d/g); wall and CPU times in seconds.
 """
 from __future__ import annotations
@@ -205,6 +205,9 @@ def main(argv: list[str]) -> int:
     p.add_argument("--t-end", type=float, default=1.0, help="simulated time per run, sqrt(d/g)")
     p.add_argument("--init", default=str(REPO / "out/demo/soft_run.h5"),
                    help="warm start: a run file whose /final_state has the 972-sphere scene")
+    p.add_argument("--dt-divisor", type=float, default=70.0,
+                   help="dt = t_col / divisor of every run (given explicitly: the map does not move "
+                        "with chute.py's default)")
     p.add_argument("--replay-frames", type=int, default=250,
                    help="frames of --init replayed through run_file for the export-only rows")
     p.add_argument("--replay-pairs", type=int, default=5, help="A/B pairs of each export-only row")
@@ -213,7 +216,8 @@ def main(argv: list[str]) -> int:
     a = p.parse_args(argv)
     if not os.path.isfile(a.init):
         p.error(f"--init {a.init} does not exist (make demo writes it)")
-    common = ["--init", a.init, "--theta", "13.4", "--k", "2e5", "--t-avg-start", "0",
+    common = ["--init", a.init, "--theta", "13.4", "--k", "2e5", "--dt-divisor", f"{a.dt_divisor:g}",
+              "--t-avg-start", "0",
               "--t-end", str(a.t_end), "--checkpoint-every", "1e9"]
     load0, t0 = os.getloadavg(), time.time()
 
@@ -240,12 +244,13 @@ def main(argv: list[str]) -> int:
                         f"({100 * ra['export_seconds'] / ra['wall_seconds']:.0f} %), written with "
                         f"8192-row chunks")
     load1 = os.getloadavg()
-    where = (f"this run: 972 spheres, k = 2e5, 13.4 deg, warm start, t = 0..{a.t_end:g} "
-             f"({a.t_end / 7.1e-5:.0f} steps), snapshots every 0.1, -j1")
+    where = (f"this run: 972 spheres, k = 2e5, 13.4 deg, warm start, divisor {a.dt_divisor:g}, "
+             f"t = 0..{a.t_end:g} (~{a.t_end / 7.1e-5 * a.dt_divisor / 70:.0f} steps), snapshots every 0.1, -j1")
     doc = {
         "map": "skip_soft",
         "title": "Soft chute: what the scene does not need, and what skipping it saves",
-        "command": f".venv/bin/python yade_scripts/skip_map.py -o {a.out_dir} --pairs {a.pairs} --t-end {a.t_end:g}",
+        "command": (f".venv/bin/python yade_scripts/skip_map.py -o {a.out_dir} --pairs {a.pairs} "
+                    f"--t-end {a.t_end:g} --dt-divisor {a.dt_divisor:g}"),
         "reference": "the same run with the current defaults (row 1: the version before skip_map)",
         "error_definition": ("ratios B/A of the same scene, A and B run back to back; max |dv|: "
                              "largest velocity difference of /final_state (0 = bit for bit; "
