@@ -205,5 +205,6 @@ def test_slurm_profile_parses(tmp_path):
     assert r.returncode == 0, log[-5000:]
     assert _job_stats(log).get("total") == 32, log[-3000:]
     # the per-k soft runtime estimates and the profile's per-rule resources are applied
-    assert re.search(r"rule soft_window:(?:.|\n)*?runtime=\d{3,}", log), log[-3000:]
+    # k = 2e6: 2 rounds x 500 tau / 19 tau/min x 1.5 (soft_minutes in the Snakefile) = 79 min
+    assert re.search(r"rule soft_window:(?:.|\n)*?runtime=79\b", log), log[-3000:]
     assert re.search(r"rule report:(?:.|\n)*?mem_mb=8000", log), log[-3000:]

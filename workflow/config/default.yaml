@@ -28,11 +28,15 @@ closures: [jr85, jenkins2007, gd99]   # continuum solve --base-bc measured at th
 soft:                     # python -m analysis window --model soft, one step per k
   k: ["2e5", "2e6"]
   k_listed: ["2e4", "2e7"]   # not run: add them to `k` to run them
-  run_args: "--steady-window 100 --block-length 20"
+  # 5 blocks of 40: the averaging map (accuracy/averaging.json) gives tau_int ~ 21 for the bulk v_x
+  # and a 2 % standard error after ~111 time units; 5 x 40 = 200 gives ~1.5 %, with blocks longer
+  # than tau_int so that the block errors are not biased low
+  run_args: "--steady-window 100 --block-length 40"
   # cluster runtime estimates (soft_minutes in the Snakefile): tau_estimate time units per run
   # at the measured speed for 972 spheres on one thread (tau per minute).
   tau_estimate: 500
-  tau_per_min: {"2e4": 35, "2e5": 11, "2e6": 4, "2e7": 1.3}
+  # measured at the paper's divisor 70 (35, 11, 4, 1.3) and scaled by 70/15 for the default 15
+  tau_per_min: {"2e4": 160, "2e5": 51, "2e6": 19, "2e7": 6}
   runtime_margin: 1.5
 
 dense:                    # the dense-start basin run at the window centre's angle (edchute)
@@ -60,5 +64,5 @@ thick:
   seed_args: "--until-steady --t-max 2000"
   seed_tau: 1200                # cluster estimates: time units per run
   k: "2e6"
-  run_args: "--until-steady --steady-window 100 --block-length 20 --t-max 1000"
-  run_tau: 400
+  run_args: "--until-steady --steady-window 100 --block-length 40 --t-max 1000"
+  run_tau: 500

@@ -12,13 +12,14 @@
 #   hard (ed_c/edchute): ~2000 tau in ~50 s, i.e. ~1 min per run. The hard window is a scan of
 #     7 angles x 2 seeds plus ~2 bisection steps per edge and seed: ~22 runs, 2 at a time
 #     -> ~15 min; asked for: 60 (hard.runtime_min in the config).
-#   soft (YADE chute.py): ~11 tau/min at k = 2e5, ~4 tau/min at k = 2e6 (k = 2e4 ~35, 2e7 ~1.3,
-#     scaled as 1/sqrt(k)). One soft window step runs 3 warm-started runs (lower edge, centre,
-#     upper edge) 2 at a time, each until steady (--steady-window 100 + 5 blocks of 20, often
-#     longer): its runtime is computed per k by soft_minutes() in the Snakefile from
-#     soft.tau_estimate (500 tau), soft.tau_per_min and soft.runtime_margin (1.5) in the config:
-#     k = 2e5 -> ~137 min, 2e6 -> ~376 min, 2e7 -> ~1154 min. A step cut by the time limit is
-#     redone on the next `snakemake` call, and the window CLI reuses (or --resume-s) its runs.
+#   soft (YADE chute.py, dt divisor 15): ~51 tau/min at k = 2e5, ~19 at 2e6 (2e4 ~160, 2e7 ~6;
+#     measured at the paper's divisor 70 as 11, 4, 35, 1.3 and scaled by 70/15). One soft window
+#     step runs 3 warm-started runs (lower edge, centre, upper edge) 2 at a time, each until
+#     steady (--steady-window 100 + 5 blocks of 40, often longer): its runtime is computed per k
+#     by soft_minutes() in the Snakefile from soft.tau_estimate (500 tau), soft.tau_per_min and
+#     soft.runtime_margin (1.5): k = 2e5 -> ~30 min, 2e6 -> ~79 min, 2e7 -> ~251 min. A step cut
+#     by the time limit is redone on the next `snakemake` call, and the window CLI reuses (or
+#     --resume-s) its runs.
 #   continuum window: 16 angles x 3 closures, a few s each -> 30; continuum solve, soft
 #     profiles, centre: minutes (10); report: 30; dense run: 1000 tau at most -> 10.
 
