@@ -17,6 +17,15 @@ from .errors import AnalysisError
 from .timeseries import run_verdict
 
 
+def window_ke(p) -> float:
+    """Mean KE/N over the averaging window, from /timeseries."""
+    t, ke = p.timeseries.get("t"), p.timeseries.get("ke_per_particle")
+    if t is None or ke is None:
+        return math.nan
+    sel = (t >= float(p.attrs["t_avg_start"])) & (t <= float(p.attrs["t_end"]))
+    return float(np.mean(ke[sel])) if np.any(sel) else math.nan
+
+
 def make_map(hard_path: str, soft_paths: Sequence[str], out_dir: str, command_line: str) -> str:
     hard = load(hard_path)
     if hard.model != "hard" or not hard.groups:
@@ -35,10 +44,10 @@ def make_map(hard_path: str, soft_paths: Sequence[str], out_dir: str, command_li
     cols = ["k [mg/d]", "verdict", "window [√(d/g)]", "KE/N / hard"] + [f"{q} RMS (stat) [%]" for q in QUANTITIES] \
         + ["v_x max [%]", "contacts per volume"]
     rows, findings = [], []
-    ke_h = float(hard.attrs.get("steady_ke_mean", math.nan))
+    ke_h = window_ke(hard)
     for p in softs:
         e = bulk_errors(p, hard)
-        ke = float(p.attrs.get("steady_ke_mean", math.nan))
+        ke = window_ke(p)
         win = f"[{float(p.attrs['t_avg_start']):.1f}, {float(p.attrs['t_end']):.1f}]"
         rows.append([k_name(float(p.attrs["k"])), run_verdict(p.attrs, p.timeseries).name, win, pct(ke / ke_h, 3)]
                     + [f"{e[q].rms:.2f} ({e[q].stat:.2f})" for q in QUANTITIES]
