@@ -29,8 +29,10 @@ def build(runs: str, init: str, theta: float, t_end: float, block: float, extra:
     if n_blocks < 20:
         raise ValueError(f"--t-end / --block gives {n_blocks} blocks; need at least 20")
     out = run_path(runs, theta, t_end)
+    # samples every 0.5 (not 0.1): τ_int ≈ 20 ≫ 0.5, and the /diffusion frames of 5000 time units
+    # at 0.1 would be 1 GB that this map never reads
     cmd = [str(EDCHUTE), "--init", init, "--theta", repr(theta), "--t-avg-start", "0", "--t-end", repr(t_end),
-           "--n-blocks", str(n_blocks), *extra, "--out", out, "--overwrite", "--quiet"]
+           "--n-blocks", str(n_blocks), "--dt-sample", "0.5", *extra, "--out", out, "--overwrite", "--quiet"]
     run_once(cmd, out, log=out + ".log")
     return load(out)
 

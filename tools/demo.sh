@@ -5,10 +5,10 @@
 #  1. hard spheres (ed_c/edchute) from the energetic start (30 deg until KE/N >= 50) until steady,
 #     then the paper's 5 x 100 averaging; and, for the "two basins" figure, the dense start
 #     (--spin-up-ke 0 --t-start 10) at the same angle;
-#  2. soft spheres (YADE, k = 2e5, 2 threads) warm-started from the hard steady state (--init), until
-#     their own steady state, with shorter blocks than the paper's (5 x 20, criterion window 100)
-#     to keep the demo short (a window of 40 was too short: its 50-unit averaging windows drifted
-#     by 5-8 % and were dropped);
+#  2. soft spheres (YADE, k = 2e5, 2 threads, dt divisor 15) warm-started from the hard steady
+#     state (--init), until their own steady state, with shorter blocks than the paper's (5 x 40,
+#     criterion window 100): the averaging map gives tau_int ~ 21 and ~1.5 % on the bulk v_x for
+#     200 time units (5 x 20 had 2 % with blocks about tau_int long, whose errors are biased low);
 #  3. the JR85 continuum with the hard run's measured base slip and temperature;
 #  4. the validation report, which states every input's steadiness verdict.
 # Durations are in the paper's time units sqrt(d/g); override with DEMO_* environment variables.
@@ -20,7 +20,7 @@ THETA=${DEMO_THETA:-13.4}           # centre of the hard window [12.4-12.75, 14.
 HARD_SEED=${DEMO_HARD_SEED:-1}
 HARD_T_MAX=${DEMO_HARD_T_MAX:-3000}
 SOFT_K=${DEMO_SOFT_K:-2e5}
-SOFT_WINDOW=${DEMO_SOFT_WINDOW:-100}; SOFT_BLOCK=${DEMO_SOFT_BLOCK:-20}; SOFT_T_MAX=${DEMO_SOFT_T_MAX:-300}
+SOFT_WINDOW=${DEMO_SOFT_WINDOW:-100}; SOFT_BLOCK=${DEMO_SOFT_BLOCK:-40}; SOFT_T_MAX=${DEMO_SOFT_T_MAX:-600}
 SOFT_THREADS=${DEMO_SOFT_THREADS:-2}
 mkdir -p "$OUT"
 t0=$(date +%s)
