@@ -123,10 +123,13 @@ def figure(ps: dict[float, Profile], errs: dict, ref_div: float, out_dir: str, k
     a1.set_title(f"k = {k_name(k)}: error (solid) and statistical error (dotted)", fontsize=9)
     a1.legend(fontsize=7)
     dd = sorted(ps)
-    a2.plot(dd, [cost(ps[d]) for d in dd], "ko-")
+    a2.plot(dd, [cost(ps[d]) for d in dd], "ko-", label="measured (each run on its own: load varies)")
+    a2.plot(dd, [cost(ps[ref_div]) * d / ref_div for d in dd], "k--", lw=0.8,
+            label=f"∝ divisor (steps per √(d/g)) through {ref_div:g}")
     a2.set_xscale("log"); a2.set_yscale("log")
     a2.set_xlabel("dt divisor"); a2.set_ylabel("wall seconds per √(d/g) (one thread)")
     a2.set_title("cost", fontsize=9)
+    a2.legend(fontsize=7)
     fig.tight_layout()
     name = f"soft_dt_k{k_name(k)}.png"
     fig.savefig(os.path.join(out_dir, name), dpi=110)
