@@ -158,6 +158,21 @@ def test_until_steady_stops_a_runaway_or_a_collapse(tmp_path, case):
     assert f"stopped: {last.verdict}" in a["protocol"]
 
 
+def test_a_fixed_window_run_stops_on_a_runaway_too(tmp_path):
+    """docs/data-format.md §4.3, as ed_c/edchute: at 25° the tiny layer heats without bound; a
+    fixed window [5, 20] must not average it, and the file stays valid."""
+    out = tmp_path / "fixed_runaway.h5"
+    r = run_yade(CHUTE, [*TINY, "--spin-up-ke", "0", "--theta", "25", "--t-start", "1", "--steady-window", "10",
+                         "--t-avg-start", "5", "--t-end", "20", "--out", str(out)], timeout=120)
+    assert r.returncode == 3, r.stderr
+    lines = script_stderr_lines(r.stderr)
+    assert lines[-1].startswith("chute.py: error: steady criterion: runaway")
+    a = attrs(out)
+    assert not a["complete"] and a["steady_verdict"] == "accelerating"
+    with h5py.File(out, "r") as f:
+        assert f["timeseries/t"][-1] < 20 and np.all(np.isfinite(f["final_state/vel"][()]))
+
+
 # ---- --init ----
 
 def synthetic_source(path, model, lx=4, lz=4, seed=7):

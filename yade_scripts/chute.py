@@ -264,11 +264,13 @@ class Chute:
             run_file.set_attrs(self.out, t_steady=self.t_steady)
         if c.verdict == "steady" and ns.until_steady and not math.isfinite(self.t_avg_start):
             self.open_window(c.t)  # the first steady row, or the next one after a dropped window
-        if not ns.until_steady or math.isfinite(self.t_avg_start) or self.failure is not None:
-            return  # early ends only while --until-steady is still looking (as ed_c/edchute)
-        if c.verdict == "collapsed":
+        if self.failure is not None or (ns.until_steady and math.isfinite(self.t_avg_start)):
+            return  # --until-steady ends early only while it is still looking (as ed_c/edchute)
+        if ns.until_steady and c.verdict == "collapsed":
             self.stop("collapsed", f"steady criterion: the flow has come to rest (verdict collapsed, "
                       f"KE/N {c.ke.mean + c.ke.drift / 2:.4g} < {steady.KE_FLOOR}) at t = {c.t:.6g}")
+        # a runaway stops fixed-window runs too (docs/data-format.md §4.3, as ed_c/edchute): left
+        # alone the flow keeps heating, and no window of it is a steady state
         elif steady.runaway(c, self.ke_at_switch):
             self.stop("accelerating", f"steady criterion: runaway (verdict accelerating, window KE/N "
                       f"mean {c.ke.mean:.4g} > {steady.RUNAWAY_FACTOR:g} x ke_at_switch "

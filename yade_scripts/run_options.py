@@ -74,10 +74,11 @@ records t_max = t_end and block_length = (t_end - t_avg_start) / n_blocks), n_bl
 n_blocks * block_length, even if that is past --t-max, which only bounds the search); before
 that t_avg_start and t_end are NaN; if it never holds the run ends complete at --t-max with no
 snapshots; before the window opens it stops early (exit 3) when the verdict is collapsed, or
-accelerating with the window's KE mean above ke_at_switch (a runaway).  KE/N in m g d, times in sqrt(d/g).
+accelerating with the window's KE mean above ke_at_switch (a runaway); a fixed-window run stops
+on a runaway too, at any check (as ed_c/edchute).  KE/N in m g d, times in sqrt(d/g).
 exit status: 0 done, 2 bad input (one line on stderr, no file written), 3 the run was stopped
 by a state check (non-finite velocity, overlap > 0.05, sphere near the cell top) or, with
---until-steady, by the steady criterion (collapsed or runaway); the file stays readable with
+--until-steady, by the steady criterion (collapsed or runaway), or by a runaway in a fixed window; the file stays readable with
 complete = false and stop_reason set.
 """
 
