@@ -21,7 +21,11 @@ def synthetic_run(tmp_path_factory):
 def per_block_virial(run, n_blocks):
     """Mean over blocks of the block-mean whole-cell virial / (lx lz): what Σ σ^c dy must equal."""
     a = run.attrs
-    b = block_of_time(run.t, float(a["t_avg_start"]), float(a["t_end"]), n_blocks, tol=float(a["dt"]))
+    # the blocks of the profiles: frames by their nominal sample times (blocks.block_of_time with
+    # dt_snapshot); raw times put a frame recorded a step early into the previous block, which
+    # at a coarse dt (divisor 15) moves whole frames across block edges
+    b = block_of_time(run.t, float(a["t_avg_start"]), float(a["t_end"]), n_blocks, tol=float(a["dt"]),
+                      sample_interval=float(a["dt_snapshot"]))
     vals = []
     for k in range(n_blocks):
         frames = np.flatnonzero(b == k)

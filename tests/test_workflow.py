@@ -135,7 +135,8 @@ def test_tiny_killed_and_resumed(smk, tmp_path):
     try:
         deadline = time.time() + 300
         while time.time() < deadline and p.poll() is None:
-            if re.search(r"^\d+ of \d+ steps", logf.read_text(), re.M):
+            # the hard window finished (other first steps, e.g. thick_seed, may finish before it)
+            if re.search(r"Finished jobid: \d+ \(Rule: hard_window\)", logf.read_text()):
                 break
             time.sleep(0.2)
         assert p.poll() is None, "the workflow ended before it could be killed:\n" + logf.read_text()[-3000:]

@@ -11,7 +11,8 @@ import pytest
 from conftest import CHUTE, needs_yade, run_yade, script_stderr_lines
 
 pytestmark = needs_yade
-ARGS = ["--lx", "5", "--lz", "5", "--layers", "4", "--k", "2e5", "--t-start", "0.5",
+# divisor 70, not the default 15: long enough to be killed in the middle on a fast machine
+ARGS = ["--lx", "5", "--lz", "5", "--layers", "4", "--k", "2e5", "--dt-divisor", "70", "--t-start", "0.5",
         "--t-avg-start", "1.5", "--t-end", "8", "--checkpoint-every", "0.5"]
 
 
@@ -71,7 +72,8 @@ def test_resume_after_kill_gives_the_same_frames(tmp_path):
 # --until-steady: the spin-up switch, the criterion's rows and the window it opens must survive
 # a kill; one kill before the window opens (t ~ 3.5, the first checks are at t = 2.5, the window
 # opens at t ~ 5.6) and one after
-US_ARGS = ["--lx", "5", "--lz", "5", "--layers", "4", "--k", "2e5", "--spin-up-ke", "0",
+# divisor 70 (not the default 15): the scenario below was tuned on it (the window opens after t = 4)
+US_ARGS = ["--lx", "5", "--lz", "5", "--layers", "4", "--k", "2e5", "--dt-divisor", "70", "--spin-up-ke", "0",
            "--t-start", "0.5", "--until-steady", "--dt-series", "0.1", "--steady-window", "2",
            "--steady-tol", "0.1", "--steady-z", "1e3", "--block-length", "1", "--n-blocks", "2", "--t-max", "20",
            "--checkpoint-every", "0.5"]
@@ -86,6 +88,11 @@ def everything(path):
     with h5py.File(path, "r") as f:
         f.visititems(lambda name, o: out.__setitem__(name, o[()]) if isinstance(o, h5py.Dataset) else None)
         return out, dict(f.attrs)
+
+
+def root_attrs(path):
+    with h5py.File(path, "r") as f:
+        return dict(f.attrs)
 
 
 def n_rows(path, name):
@@ -114,11 +121,13 @@ def test_until_steady_resume_after_kills_gives_the_same_file(tmp_path):
     assert ref_a["t_avg_start"] > 4.0, "the reference should open its window late enough to kill before"
 
     yade = ["yade", "-j1", "-n", "-x", str(CHUTE)]
+    # after a SIGKILL only the attributes are read: datasets written since the last checkpoint
+    # flush may be half on disk (the resume restores them from the checkpoint's copy)
     kill_when([*yade, *US_ARGS, "--out", str(cut_path)], cut_path, "timeseries/t", 35)
-    _, a = everything(cut_path)
+    a = root_attrs(cut_path)
     assert not a["complete"] and np.isnan(a["t_avg_start"])   # killed before the window opened
     kill_when([*yade, "--out", str(cut_path), "--resume"], cut_path, "snapshots/t", 8)
-    _, a = everything(cut_path)
+    a = root_attrs(cut_path)
     assert not a["complete"] and a["t_avg_start"] == ref_a["t_avg_start"]  # ... and after
     r = run_yade(CHUTE, ["--out", str(cut_path), "--resume"], timeout=180)
     assert r.returncode == 0, r.stderr
