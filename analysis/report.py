@@ -690,7 +690,8 @@ def section_window(results: Sequence[dict], out: str) -> Section:
         for p in sorted(r["points"], key=lambda p: (str(p.get("seed")), p.get("theta", 0.0))):
             v = p.get("verdict", "?")
             prow.append([r["label"], p.get("seed", "?"), p.get("theta", float("nan")),
-                         v if v == "steady" else f"[NOT STEADY: {v}]", p.get("cls", "?"),
+                         # a continuum point with a solution has class steady and verdict "solution (branch)"
+                         v if v == "steady" or p.get("cls") == "steady" else f"[NOT STEADY: {v}]", p.get("cls", "?"),
                          p.get("ke", float("nan")), p.get("nu_bulk", float("nan")), p.get("t_steady", float("nan")),
                          p.get("t_reached", float("nan")), os.path.basename(str(p.get("path", ""))) or "—"])
     s.table(("result", "seed", "θ [°]", "verdict", "class", "steady KE/N [mgd]", "bulk ν", "t_steady [√(d/g)]",
