@@ -3,8 +3,6 @@ a reference with its own statistical error, running a case once (a finished file
 an interrupted map resumes), and writing the map file."""
 from __future__ import annotations
 
-import datetime as _dt
-import json
 import math
 import os
 import subprocess
@@ -15,6 +13,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from contract import map_file
+from contract.map_file import write_map  # noqa: F401  (the map commands write through it)
 from contract.profile_file import Profile, read_profile
 
 from .compare import deviation, match_strips
@@ -100,45 +100,15 @@ def load(path: str) -> Profile:
     return read_profile(path)
 
 
-def measured() -> dict[str, str]:
-    load1 = " ".join(Path("/proc/loadavg").read_text().split()[:3]) if os.path.exists("/proc/loadavg") else "?"
-    return {"date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-            "host": f"nproc={os.cpu_count()}", "load": load1}
-
-
 def pct(x: float, nd: int = 2) -> float | None:
     return None if not math.isfinite(x) else round(float(x), nd)
 
 
-def write_map(out_dir: str, m: dict[str, Any]) -> str:
-    """Write out_dir/<map>.json (docs/accuracy-maps.md) atomically; returns its path."""
-    need = ("map", "title", "command", "reference", "error_definition", "columns", "rows", "figure",
-            "choice", "findings")
-    missing = [k for k in need if k not in m]
-    if missing:
-        raise ValueError(f"map file lacks {', '.join(missing)}")
-    for r in m["rows"]:
-        if len(r) != len(m["columns"]):
-            raise ValueError(f"row {r} has {len(r)} cells, the header {len(m['columns'])}")
-    m = dict(m, schema=1, measured=m.get("measured") or measured())
-    os.makedirs(out_dir, exist_ok=True)
-    path = os.path.join(out_dir, f"{m['map']}.json")
-    tmp = path + ".tmp"
-    with open(tmp, "w", encoding="utf-8") as f:
-        json.dump(m, f, indent=1, allow_nan=False, default=lambda o: None)
-    os.replace(tmp, path)
-    return path
-
-
 def read_map(path: str) -> dict[str, Any]:
     try:
-        with open(path, encoding="utf-8") as f:
-            m = json.load(f)
-    except (OSError, json.JSONDecodeError) as exc:
-        raise AnalysisError(f"{path}: not a map file ({exc})") from None
-    if not isinstance(m, dict) or m.get("schema") != 1 or "map" not in m:
-        raise AnalysisError(f"{path}: not a map file (docs/accuracy-maps.md, schema 1)")
-    return m
+        return map_file.read_map(path)
+    except map_file.MapFileError as exc:
+        raise AnalysisError(str(exc)) from None
 
 
 def wall_per_tau(p: Profile) -> float:

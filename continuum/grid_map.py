@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import argparse
 import datetime as _dt
-import json
+
 import math
 import os
 import time
@@ -30,6 +30,9 @@ from typing import Any, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
+
+from contract import map_file
+from contract.map_file import load_average
 
 from .closures import CLOSURES, get_closure
 from .solver import ChuteProblem, ChuteSolution, NoSteadySolution, solve_chute
@@ -232,27 +235,9 @@ def measured(load_before: str) -> dict[str, str]:
             f"{load_before} at the start, {load_average()} at the end"}
 
 
-def load_average() -> str:
-    p = Path("/proc/loadavg")
-    return " ".join(p.read_text().split()[:3]) if p.exists() else "?"
-
-
 def write_map(out_dir: str | os.PathLike, m: dict[str, Any]) -> Path:
-    """out_dir/<map>.json (docs/accuracy-maps.md, schema 1), written to a temporary file and
-    renamed, so an interrupted run leaves no partial map file."""
-    need = ("map", "title", "command", "reference", "error_definition", "columns", "rows", "figure",
-            "choice", "findings", "measured")
-    missing = [k for k in need if k not in m]
-    if missing:
-        raise ValueError(f"map file lacks {', '.join(missing)}")
-    for r in m["rows"]:
-        if len(r) != len(m["columns"]):
-            raise ValueError(f"row {r} has {len(r)} cells, the header {len(m['columns'])}")
-    path = Path(out_dir) / f"{m['map']}.json"
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(dict(m, schema=1), indent=1, allow_nan=False), encoding="utf-8")
-    os.replace(tmp, path)
-    return path
+    """out_dir/<map>.json through the contract's one writer (contract/map_file.py)."""
+    return Path(map_file.write_map(out_dir, m))
 
 
 def save_figure(fig, path: Path) -> None:

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import json
 import os
 import statistics
 import subprocess
@@ -30,7 +29,8 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 sys.path.insert(0, str(HERE))
-import run_file  # noqa: E402
+import run_file  # noqa: E402  (also puts the repository, and so contract/, on sys.path)
+from contract import map_file  # noqa: E402
 VARIANT = HERE / "skip_variant.py"
 
 # (what is skipped or tuned, does it feed an output?, applied as default?, A, B)
@@ -266,13 +266,8 @@ def main(argv: list[str]) -> int:
                      "host": f"nproc={os.cpu_count()} {os.uname().nodename}",
                      "load": f"load average {load0[0]:.2f} at start, {load1[0]:.2f} at end; "
                              f"{time.time() - t0:.0f} s in all"},
-        "schema": 1,
     }
-    os.makedirs(a.out_dir, exist_ok=True)
-    path = Path(a.out_dir) / "skip_soft.json"
-    tmp_path = path.with_suffix(".json.tmp")
-    tmp_path.write_text(json.dumps(doc, indent=1) + "\n")
-    os.replace(tmp_path, path)
+    path = map_file.write_map(a.out_dir, doc)   # contract/map_file.py: the one map-file writer
     log(f"wrote {path}")
     return 0
 

@@ -1,0 +1,65 @@
+"""The map file of docs/accuracy-maps.md: one JSON object per accuracy or stability map, written
+by every map command (analysis, continuum, yade_scripts, ed_c) and read by the report. One
+writer and one reader here, so that all of them check the same keys."""
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+from typing import Any
+
+SCHEMA = 1
+REQUIRED = ("map", "title", "command", "reference", "error_definition", "columns", "rows", "figure",
+            "choice", "findings")
+
+
+class MapFileError(ValueError):
+    """A map file that is missing, unreadable or not schema 1."""
+
+
+def load_average() -> str:
+    try:
+        with open("/proc/loadavg") as f:
+            return " ".join(f.read().split()[:3])
+    except OSError:
+        return "?"
+
+
+def measured() -> dict[str, str]:
+    """Where and when: the `measured` key (date, cores, load average now)."""
+    return {"date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+            "host": f"nproc={os.cpu_count()}", "load": load_average()}
+
+
+def check_map(m: dict[str, Any]) -> None:
+    missing = [k for k in REQUIRED if k not in m]
+    if missing:
+        raise ValueError(f"map file lacks {', '.join(missing)}")
+    for r in m["rows"]:
+        if len(r) != len(m["columns"]):
+            raise ValueError(f"row {r} has {len(r)} cells, the header {len(m['columns'])}")
+
+
+def write_map(out_dir: str | os.PathLike, m: dict[str, Any]) -> str:
+    """Write out_dir/<map>.json through a temporary file (no partial map file on a crash);
+    adds `schema` and, if absent, `measured`. Returns the path."""
+    check_map(m)
+    m = dict(m, schema=SCHEMA, measured=m.get("measured") or measured())
+    os.makedirs(out_dir, exist_ok=True)
+    path = os.path.join(os.fspath(out_dir), f"{m['map']}.json")
+    tmp = path + ".tmp"
+    with open(tmp, "w", encoding="utf-8") as f:
+        json.dump(m, f, indent=1, allow_nan=False, default=lambda o: None)
+    os.replace(tmp, path)
+    return path
+
+
+def read_map(path: str | os.PathLike) -> dict[str, Any]:
+    try:
+        with open(path, encoding="utf-8") as f:
+            m = json.load(f)
+    except (OSError, json.JSONDecodeError) as exc:
+        raise MapFileError(f"{path}: not a map file ({exc})") from None
+    if not isinstance(m, dict) or m.get("schema") != SCHEMA or "map" not in m:
+        raise MapFileError(f"{path}: not a map file (docs/accuracy-maps.md, schema {SCHEMA})")
+    return m
