@@ -244,7 +244,8 @@ def main(argv: list[str] | None = None) -> int:
     doc = {
         "map": "skip_continuum",
         "title": "Continuum solve: what a user may not need, and what skipping it saves",
-        "command": f".venv/bin/python -m continuum.skip_map -o {a.out_dir} --pairs {a.pairs}"
+        "command": f".venv/bin/python -m continuum.skip_map -o {a.out_dir} --pairs {a.pairs} "
+                   f"--profile {a.profile} --theta-far {a.theta_far:g}"
                    + (f" --only {a.only}" if a.only else ""),
         "reference": "the demo's solve (tools/demo.sh: --from-profile, jr85, measured base, 200 cells, "
                      "tol 1e-10, --plot), run back to back with B",

@@ -227,7 +227,8 @@ def main(argv: list[str]) -> int:
         "map": "skip_hard",
         "title": "Hard chute: what the scene does not need, and what skipping it saves",
         "command": (f".venv/bin/python ed_c/skip_map.py -o {a.out_dir} --pairs {a.pairs} "
-                    f"--t-end {a.t_end:g}"),
+                    f"--t-end {a.t_end:g} --theta {a.theta:g} --init {a.init} --cold {a.cold} --warm {a.warm}"
+                    + (f" --scene '{a.scene}'" if a.scene else "")),
         "reference": "the same warm-started run with the current defaults (A), run back to back with B",
         "error_definition": ("ratios B/A of the same scene; max |dv|: largest velocity difference of "
                              "/final_state (0 = bit for bit: edchute is deterministic)"),
