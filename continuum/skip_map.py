@@ -20,7 +20,6 @@ import argparse
 import contextlib
 import datetime
 import io
-import json
 import os
 import statistics
 import subprocess
@@ -36,6 +35,7 @@ REPO = Path(__file__).resolve().parent.parent
 if __package__ in (None, ""):  # run as a file: the package from its parent directory
     sys.path.insert(0, str(REPO))
 
+from contract.map_file import write_map  # noqa: E402
 from continuum.cli import main as cli_main  # noqa: E402
 from continuum.closures import get_closure  # noqa: E402
 from continuum.continuation import solve_branch  # noqa: E402
@@ -260,13 +260,8 @@ def main(argv: list[str] | None = None) -> int:
                      "host": f"nproc={os.cpu_count()} {os.uname().nodename}",
                      "load": f"load average {load0[0]:.2f} at start, {load1[0]:.2f} at end; "
                              f"{time.time() - t0:.0f} s in all"},
-        "schema": 1,
     }
-    os.makedirs(a.out_dir, exist_ok=True)
-    path = Path(a.out_dir) / "skip_continuum.json"
-    tmp_path = path.with_suffix(".json.tmp")
-    tmp_path.write_text(json.dumps(doc, indent=1) + "\n")
-    os.replace(tmp_path, path)
+    path = write_map(a.out_dir, doc)
     log(f"wrote {path}")
     return 0
 

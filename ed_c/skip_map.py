@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import json
 import os
 import statistics
 import subprocess
@@ -32,6 +31,8 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 EDCHUTE = HERE / "edchute"
+sys.path.insert(0, str(REPO))
+from contract.map_file import write_map  # noqa: E402
 
 # (what is skipped or tuned, does it feed an output?, applied as default?, A options, B options);
 # "{w}" in an option stands for the start of a window over the last fifth of the run
@@ -152,11 +153,11 @@ def rows_of(res: list[dict], pairs: int, where: str, t_end: float, sp: dict | No
     return out
 
 
-def findings_of(res: list[dict], pairs: int, sp: dict | None, inv: str) -> list[str]:
+def findings_of(res: list[dict], pairs: int, sp: dict | None, inv: str, t_end: float) -> list[str]:
     med = statistics.median
     f = []
     for (what, _feeds, applied, _a, _b), r in zip(ROWS, res):
-        f.append(f"{what.replace('{w}', 'the last fifth')}: wall x{med(r['wall']):.3f} (range {min(r['wall']):.3f}-{max(r['wall']):.3f}), "
+        f.append(f"{what.replace('{w}', f'{0.8 * t_end:g}')}: wall x{med(r['wall']):.3f} (range {min(r['wall']):.3f}-{max(r['wall']):.3f}), "
                  f"run loop x{med(r['loop']):.3f} (range {min(r['loop']):.3f}-{max(r['loop']):.3f}), "
                  f"CPU x{med(r['cpu']):.3f}, events x{med(r['events']):.4f}, file size "
                  f"x{med(r['size']):.3f}, final |dv| <= {max(r['dv']):.2g} ({pairs} pairs; applied: {applied})")
@@ -237,18 +238,13 @@ def main(argv: list[str]) -> int:
         "figure": None,
         "choice": ("nothing changed: the only large saving is the warm start, already the default "
                    "of the study; the per-run options measured save little or change an output"),
-        "findings": findings_of(res, a.pairs, sp, a.cold),
+        "findings": findings_of(res, a.pairs, sp, a.cold, a.t_end),
         "measured": {"date": datetime.date.today().isoformat(),
                      "host": f"nproc={os.cpu_count()} {os.uname().nodename}",
                      "load": f"load average {load0[0]:.2f} at start, {load1[0]:.2f} at end; "
                              f"{time.time() - t0:.0f} s in all"},
-        "schema": 1,
     }
-    os.makedirs(a.out_dir, exist_ok=True)
-    path = Path(a.out_dir) / "skip_hard.json"
-    tmp_path = path.with_suffix(".json.tmp")
-    tmp_path.write_text(json.dumps(doc, indent=1) + "\n")
-    os.replace(tmp_path, path)
+    path = write_map(a.out_dir, doc)
     log(f"wrote {path}")
     return 0
 
