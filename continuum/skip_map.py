@@ -78,7 +78,7 @@ def row_specs(prof: str, theta_far: float, tmp: Path) -> list[dict]:
          "applied": "yes (since the grid map)",
          "A": ("cli", base + plot + ["--cells", "800"]), "B": ("cli", base + plot)},
         {"key": "tol", "what": "Newton tolerance 1e-10 -> 1e-6 (scaled residual)", "feeds": "no (see difference)",
-         "applied": "no (1e-6 leaves a residual ~1e-7 in the energy balance)",
+         "applied": "no (1e-6 stops at a scaled residual 5.5e-8 here, 1e-10 at 4.5e-11)",
          "A": ("cli", base + plot), "B": ("cli", base + plot + ["--tol", "1e-6"])},
         {"key": "process", "what": "one process per solve (interpreter start, imports of numpy, "
          "scipy, fipy, h5py, matplotlib) -> the same cli.main in a warm process (as sweep and grid-map do)",
