@@ -12,7 +12,6 @@ import os
 import subprocess
 from typing import Sequence
 
-import h5py
 import numpy as np
 
 from contract.profile_file import open_file, read_attrs

@@ -19,7 +19,6 @@ given as a ratio to the 400-cell solve of the same run.
 from __future__ import annotations
 
 import argparse
-import datetime as _dt
 
 import math
 import os
@@ -229,10 +228,9 @@ def choose(rows: Sequence[GridRow], bound: float, ref_cells: int) -> int | None:
 
 
 def measured(load_before: str) -> dict[str, str]:
-    """docs/accuracy-maps.md `measured`: date, host, load average at the start and the end."""
-    return {"date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-            "host": f"nproc={os.cpu_count()}, one core used", "load": f"1/5/15-min load average "
-            f"{load_before} at the start, {load_average()} at the end"}
+    """docs/accuracy-maps.md `measured` (contract/map_file.py), one core used."""
+    m = map_file.measured(load_before)
+    return dict(m, host=m["host"] + ", one core used")
 
 
 def write_map(out_dir: str | os.PathLike, m: dict[str, Any]) -> Path:

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import datetime
 import io
 import os
 import statistics
@@ -35,7 +34,7 @@ REPO = Path(__file__).resolve().parent.parent
 if __package__ in (None, ""):  # run as a file: the package from its parent directory
     sys.path.insert(0, str(REPO))
 
-from contract.map_file import write_map  # noqa: E402
+from contract.map_file import ab_pairs, load_average, measured, write_map  # noqa: E402
 from continuum.cli import main as cli_main  # noqa: E402
 from continuum.closures import get_closure  # noqa: E402
 from continuum.continuation import solve_branch  # noqa: E402
@@ -155,20 +154,18 @@ def _newton_steps(path: Path) -> int:
 
 
 def measure(specs: list[dict], pairs: int, run_of, tmp: Path, log) -> list[dict]:
-    res = [{"wall": [], "cpu": [], "diff": [], "steps": set()} for _ in specs]
-    for p in range(pairs):
-        for r, s in enumerate(specs):
-            order = ("A", "B") if p % 2 == 0 else ("B", "A")
-            got = {tag: run_of(s[tag], tmp / f"{tag}.h5") for tag in order}
-            res[r]["wall"].append(got["B"]["wall"] / got["A"]["wall"])
-            res[r]["cpu"].append(got["B"]["cpu"] / got["A"]["cpu"])
-            d = profile_difference(got["A"]["file"], got["B"]["file"])
-            if d is not None:
-                res[r]["diff"].append(d)
-                res[r]["steps"].add(tuple(_newton_steps(got[t]["file"]) for t in ("A", "B")))
-            log(f"pair {p + 1}/{pairs} row {s['key']}: wall {got['A']['wall']:.3f} -> {got['B']['wall']:.3f} s, "
-                f"cpu {got['A']['cpu']:.3f} -> {got['B']['cpu']:.3f} s, profile difference {d}")
-    return res
+    """Per row, the per-pair ratios B/A (contract/map_file.ab_pairs: interleaved pairs)."""
+    def after(p: int, r: int, got: dict, row: dict) -> None:
+        d = profile_difference(got["A"]["file"], got["B"]["file"])
+        if d is not None:
+            row["diff"].append(d)
+            row["steps"].add(tuple(_newton_steps(got[t]["file"]) for t in ("A", "B")))
+        log(f"pair {p + 1}/{pairs} row {specs[r]['key']}: wall {got['A']['wall']:.3f} -> {got['B']['wall']:.3f} s, "
+            f"cpu {got['A']['cpu']:.3f} -> {got['B']['cpu']:.3f} s, profile difference {d}")
+    res = [{"diff": [], "steps": set()} for _ in specs]
+    got = ab_pairs(pairs, len(specs), lambda r, tag: run_of(specs[r][tag], tmp / f"{tag}.h5"), ("wall", "cpu"),
+                   lambda p, r, g, row: after(p, r, g, res[r]))
+    return [dict(g, **x) for g, x in zip(got, res)]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -184,7 +181,7 @@ def main(argv: list[str] | None = None) -> int:
     a = p.parse_args(argv)
     if not os.path.isfile(a.profile):
         p.error(f"--profile {a.profile} does not exist (make demo writes out/demo/hard.h5)")
-    load0, t0 = os.getloadavg(), time.time()
+    load0, t0 = load_average(), time.time()
 
     def log(msg: str) -> None:
         sys.stderr.write(f"skip_map: [{time.time() - t0:5.0f} s] {msg}\n")
@@ -240,7 +237,6 @@ def main(argv: list[str] | None = None) -> int:
                         f"{'n/a' if diff is None else f'{diff:.3g} %'}, Newton steps of the final solve A -> B "
                         f"{', '.join(f'{x} -> {y}' for x, y in sorted(r['steps'])) or 'n/a'} "
                         f"({a.pairs} pairs; applied: {s['applied']})")
-    load1 = os.getloadavg()
     doc = {
         "map": "skip_continuum",
         "title": "Continuum solve: what a user may not need, and what skipping it saves",
@@ -256,10 +252,7 @@ def main(argv: list[str] | None = None) -> int:
         "figure": None,
         "choice": "nothing changed: the defaults already skip what the map finds unneeded (see findings)",
         "findings": findings,
-        "measured": {"date": datetime.date.today().isoformat(),
-                     "host": f"nproc={os.cpu_count()} {os.uname().nodename}",
-                     "load": f"load average {load0[0]:.2f} at start, {load1[0]:.2f} at end; "
-                             f"{time.time() - t0:.0f} s in all"},
+        "measured": measured(load0, time.time() - t0),
     }
     path = write_map(a.out_dir, doc)
     log(f"wrote {path}")

@@ -6,7 +6,7 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import os
-from typing import Any
+from typing import Any, Callable, Sequence
 
 SCHEMA = 1
 REQUIRED = ("map", "title", "command", "reference", "error_definition", "columns", "rows", "figure",
@@ -25,10 +25,32 @@ def load_average() -> str:
         return "?"
 
 
-def measured() -> dict[str, str]:
-    """Where and when: the `measured` key (date, cores, load average now)."""
+def measured(load_at_start: str | None = None, seconds: float | None = None) -> dict[str, str]:
+    """Where and when: the `measured` key (date, cores, load average now, and at the start of
+    the map's measurement and its duration when given)."""
+    load = load_average() if load_at_start is None else \
+        f"1/5/15-min load average {load_at_start} at the start, {load_average()} at the end"
+    if seconds is not None:
+        load += f"; {seconds:.0f} s in all"
     return {"date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-            "host": f"nproc={os.cpu_count()}", "load": load_average()}
+            "host": f"nproc={os.cpu_count()}", "load": load}
+
+
+def ab_pairs(pairs: int, n_rows: int, run: Callable[[int, str], dict], keys: Sequence[str],
+             after: Callable[[int, int, dict, dict], None] | None = None) -> list[dict[str, list]]:
+    """The maps' A/B measurement on a shared, noisy machine: pair p runs every row's A and B back
+    to back, A first on even pairs and B first on odd ones, so that a drift of the load falls on
+    both. run(row, tag) returns one run's figures; per row the result holds {key: [B/A per
+    pair]}; after(pair, row, {"A": ..., "B": ...}, row's result) adds what else a map keeps."""
+    res: list[dict[str, list]] = [{k: [] for k in keys} for _ in range(n_rows)]
+    for p in range(pairs):
+        for r in range(n_rows):
+            got = {tag: run(r, tag) for tag in (("A", "B") if p % 2 == 0 else ("B", "A"))}
+            for k in keys:
+                res[r][k].append(got["B"][k] / got["A"][k])
+            if after is not None:
+                after(p, r, got, res[r])
+    return res
 
 
 def check_map(m: dict[str, Any]) -> None:

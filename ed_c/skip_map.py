@@ -16,7 +16,6 @@ Times in sqrt(d/g); wall and CPU times in seconds.
 from __future__ import annotations
 
 import argparse
-import datetime
 import os
 import statistics
 import subprocess
@@ -32,7 +31,7 @@ HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 EDCHUTE = HERE / "edchute"
 sys.path.insert(0, str(REPO))
-from contract.map_file import write_map  # noqa: E402
+from contract.map_file import ab_pairs, load_average, measured, write_map  # noqa: E402
 
 # (what is skipped or tuned, does it feed an output?, applied as default?, A options, B options);
 # "{w}" in an option stands for the start of a window over the last fifth of the run
@@ -85,21 +84,18 @@ def _fill(opts: list[str], t_end: float) -> list[str]:
 
 
 def measure(pairs: int, common: list[str], t_end: float, tmp: Path, log) -> list[dict]:
-    """Per row, the per-pair ratios B/A."""
-    keys = ("wall", "loop", "cpu", "events", "size")
-    res = [{k: [] for k in (*keys, "dv")} for _ in ROWS]
-    for p in range(pairs):
-        for r, (what, _feeds, _applied, a, b) in enumerate(ROWS):
-            order = (("A", a), ("B", b)) if p % 2 == 0 else (("B", b), ("A", a))
-            got = {tag: run_one([*common, *_fill(extra, t_end)], tmp / f"{tag}.h5") for tag, extra in order}
-            for k in keys:
-                res[r][k].append(got["B"][k] / got["A"][k])
-            res[r]["dv"].append(float(np.max(np.abs(got["B"]["vel"] - got["A"]["vel"]))))
-            log(f"pair {p + 1}/{pairs} row {r + 1}/{len(ROWS)} {what}: wall {got['A']['wall']:.2f} -> "
-                f"{got['B']['wall']:.2f} s, loop {got['A']['loop']:.2f} -> {got['B']['loop']:.2f} s, "
-                f"cpu {got['A']['cpu']:.2f} -> {got['B']['cpu']:.2f} s, size "
-                f"{got['A']['size'] / 1e6:.2f} -> {got['B']['size'] / 1e6:.2f} MB")
-    return res
+    """Per row, the per-pair ratios B/A (contract/map_file.ab_pairs: interleaved pairs)."""
+    def run(r: int, tag: str) -> dict:
+        extra = ROWS[r][3] if tag == "A" else ROWS[r][4]
+        return run_one([*common, *_fill(extra, t_end)], tmp / f"{tag}.h5")
+
+    def after(p: int, r: int, got: dict, row: dict) -> None:
+        row.setdefault("dv", []).append(float(np.max(np.abs(got["B"]["vel"] - got["A"]["vel"]))))
+        log(f"pair {p + 1}/{pairs} row {r + 1}/{len(ROWS)} {ROWS[r][0]}: wall {got['A']['wall']:.2f} -> "
+            f"{got['B']['wall']:.2f} s, loop {got['A']['loop']:.2f} -> {got['B']['loop']:.2f} s, "
+            f"cpu {got['A']['cpu']:.2f} -> {got['B']['cpu']:.2f} s, size "
+            f"{got['A']['size'] / 1e6:.2f} -> {got['B']['size'] / 1e6:.2f} MB")
+    return ab_pairs(pairs, len(ROWS), run, ("wall", "loop", "cpu", "events", "size"), after)
 
 
 def spin_up(cold: str, warm: str) -> dict | None:
@@ -209,7 +205,7 @@ def main(argv: list[str]) -> int:
         p.error(f"{EDCHUTE} is missing: make -s -C ed_c")
     common = ["--init", a.init, "--theta", f"{a.theta:g}", "--t-avg-start", "0",
               "--t-end", f"{a.t_end:g}", *a.scene.split()]
-    load0, t0 = os.getloadavg(), time.time()
+    load0, t0 = load_average(), time.time()
 
     def log(msg: str) -> None:
         sys.stderr.write(f"skip_map: [{time.time() - t0:5.0f} s] {msg}\n")
@@ -220,7 +216,6 @@ def main(argv: list[str]) -> int:
         with h5py.File(a.init, "r") as f:
             n_flow = f["final_state/pos"].shape[0]
     sp = spin_up(a.cold, a.warm)
-    load1 = os.getloadavg()
     where = (f"this run: {n_flow} spheres{' ' + a.scene if a.scene else ''}, {a.theta:g} deg, warm start "
              f"from {os.path.relpath(a.init, REPO)}, t = 0..{a.t_end:g}, window [0, {a.t_end:g}], "
              f"edchute subprocesses, A/B interleaved")
@@ -239,10 +234,7 @@ def main(argv: list[str]) -> int:
         "choice": ("nothing changed: the only large saving is the warm start, already the default "
                    "of the study; the per-run options measured save little or change an output"),
         "findings": findings_of(res, a.pairs, sp, a.cold, a.t_end),
-        "measured": {"date": datetime.date.today().isoformat(),
-                     "host": f"nproc={os.cpu_count()} {os.uname().nodename}",
-                     "load": f"load average {load0[0]:.2f} at start, {load1[0]:.2f} at end; "
-                             f"{time.time() - t0:.0f} s in all"},
+        "measured": measured(load0, time.time() - t0),
     }
     path = write_map(a.out_dir, doc)
     log(f"wrote {path}")

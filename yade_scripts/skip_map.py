@@ -14,7 +14,6 @@ inside an averaging window.  Times in sqrt(d/g); wall and CPU times in seconds.
 from __future__ import annotations
 
 import argparse
-import datetime
 import os
 import statistics
 import subprocess
@@ -31,6 +30,7 @@ REPO = HERE.parent
 sys.path.insert(0, str(HERE))
 import run_file  # noqa: E402  (also puts the repository, and so contract/, on sys.path)
 from contract import map_file  # noqa: E402
+from contract.map_file import ab_pairs, load_average, measured  # noqa: E402
 VARIANT = HERE / "skip_variant.py"
 
 # (what is skipped or tuned, does it feed an output?, applied as default?, A, B)
@@ -91,21 +91,17 @@ def run_one(variant: str, extra: list[str], common: list[str], out: Path) -> dic
 
 
 def measure(pairs: int, common: list[str], tmp: Path, log) -> list[dict]:
-    """Per row, the per-pair ratios B/A."""
-    res = [{"wall": [], "loop": [], "cpu": [], "export": [], "size": [], "dv": []} for _ in ROWS]
-    for p in range(pairs):
-        for r, (what, _feeds, _applied, a, b) in enumerate(ROWS):
-            order = (("A", a), ("B", b)) if p % 2 == 0 else (("B", b), ("A", a))
-            got = {}
-            for tag, (variant, extra) in order:
-                got[tag] = run_one(variant, extra, common, tmp / f"{tag}.h5")
-            for k in ("wall", "loop", "cpu", "export", "size"):
-                res[r][k].append(got["B"][k] / got["A"][k])
-            res[r]["dv"].append(float(np.max(np.abs(got["B"]["vel"] - got["A"]["vel"]))))
-            log(f"pair {p + 1}/{pairs} row {r + 1}/{len(ROWS)} {what}: wall {got['A']['wall']:.1f} -> "
-                f"{got['B']['wall']:.1f} s, loop {got['A']['loop']:.1f} -> {got['B']['loop']:.1f} s, cpu {got['A']['cpu']:.1f} -> {got['B']['cpu']:.1f} s, "
-                f"export {got['A']['export']:.3f} -> {got['B']['export']:.3f} s")
-    return res
+    """Per row, the per-pair ratios B/A (contract/map_file.ab_pairs: interleaved pairs)."""
+    def run(r: int, tag: str) -> dict:
+        variant, extra = ROWS[r][3] if tag == "A" else ROWS[r][4]
+        return run_one(variant, extra, common, tmp / f"{tag}.h5")
+
+    def after(p: int, r: int, got: dict, row: dict) -> None:
+        row.setdefault("dv", []).append(float(np.max(np.abs(got["B"]["vel"] - got["A"]["vel"]))))
+        log(f"pair {p + 1}/{pairs} row {r + 1}/{len(ROWS)} {ROWS[r][0]}: wall {got['A']['wall']:.1f} -> "
+            f"{got['B']['wall']:.1f} s, loop {got['A']['loop']:.1f} -> {got['B']['loop']:.1f} s, cpu {got['A']['cpu']:.1f} -> {got['B']['cpu']:.1f} s, "
+            f"export {got['A']['export']:.3f} -> {got['B']['export']:.3f} s")
+    return ab_pairs(pairs, len(ROWS), run, ("wall", "loop", "cpu", "export", "size"), after)
 
 
 def _append_frame_without_unwrapped(path: str, t: float, pos, vel, contacts) -> None:
@@ -151,18 +147,16 @@ def read_frames(path: str, n: int) -> dict:
 
 
 def measure_replay(pairs: int, frames: dict, tmp: Path, log) -> list[dict]:
-    res = [{"wall": [], "cpu": [], "size": []} for _ in REPLAY_ROWS]
-    for p in range(pairs):
-        for r, (what, _f, _ap, a_kw, b_kw, b_skip) in enumerate(REPLAY_ROWS):
-            order = (("A", a_kw, False), ("B", b_kw, b_skip))
-            got = {tag: replay_one(frames, kw, skip, tmp / f"replay_{tag}.h5")
-                   for tag, kw, skip in (order if p % 2 == 0 else order[::-1])}
-            for k in ("wall", "cpu", "size"):
-                res[r][k].append(got["B"][k] / got["A"][k])
-            log(f"replay pair {p + 1}/{pairs} row {r + 1}/{len(REPLAY_ROWS)} {what}: cpu "
-                f"{got['A']['cpu']:.2f} -> {got['B']['cpu']:.2f} s, size {got['A']['size'] / 1e6:.1f} -> "
-                f"{got['B']['size'] / 1e6:.1f} MB")
-    return res
+    def run(r: int, tag: str) -> dict:
+        _what, _f, _ap, a_kw, b_kw, b_skip = REPLAY_ROWS[r]
+        kw, skip = (a_kw, False) if tag == "A" else (b_kw, b_skip)
+        return replay_one(frames, kw, skip, tmp / f"replay_{tag}.h5")
+
+    def after(p: int, r: int, got: dict, row: dict) -> None:
+        log(f"replay pair {p + 1}/{pairs} row {r + 1}/{len(REPLAY_ROWS)} {REPLAY_ROWS[r][0]}: cpu "
+            f"{got['A']['cpu']:.2f} -> {got['B']['cpu']:.2f} s, size {got['A']['size'] / 1e6:.1f} -> "
+            f"{got['B']['size'] / 1e6:.1f} MB")
+    return ab_pairs(pairs, len(REPLAY_ROWS), run, ("wall", "cpu", "size"), after)
 
 
 def replay_rows(res: list[dict], pairs: int, where: str) -> list[list]:
@@ -219,7 +213,7 @@ def main(argv: list[str]) -> int:
     common = ["--init", a.init, "--theta", "13.4", "--k", "2e5", "--dt-divisor", f"{a.dt_divisor:g}",
               "--t-avg-start", "0",
               "--t-end", str(a.t_end), "--checkpoint-every", "1e9"]
-    load0, t0 = os.getloadavg(), time.time()
+    load0, t0 = load_average(), time.time()
 
     def log(msg: str) -> None:
         sys.stderr.write(f"skip_map: [{time.time() - t0:5.0f} s] {msg}\n")
@@ -243,7 +237,6 @@ def main(argv: list[str]) -> int:
                         f"{ra['export_seconds']:.1f} of wall_seconds {ra['wall_seconds']:.1f} "
                         f"({100 * ra['export_seconds'] / ra['wall_seconds']:.0f} %), written with "
                         f"8192-row chunks")
-    load1 = os.getloadavg()
     where = (f"this run: 972 spheres, k = 2e5, 13.4 deg, warm start, divisor {a.dt_divisor:g}, "
              f"t = 0..{a.t_end:g} (~{a.t_end / 7.1e-5 * a.dt_divisor / 70:.0f} steps), snapshots every 0.1, -j1")
     doc = {
@@ -262,10 +255,7 @@ def main(argv: list[str]) -> int:
                    "of 1024 rows; the trajectory is the same to the bit on the test scene and "
                    "within round-off here; physics defaults (Verlet distance, health period) kept"),
         "findings": findings,
-        "measured": {"date": datetime.date.today().isoformat(),
-                     "host": f"nproc={os.cpu_count()} {os.uname().nodename}",
-                     "load": f"load average {load0[0]:.2f} at start, {load1[0]:.2f} at end; "
-                             f"{time.time() - t0:.0f} s in all"},
+        "measured": measured(load0, time.time() - t0),
     }
     path = map_file.write_map(a.out_dir, doc)   # contract/map_file.py: the one map-file writer
     log(f"wrote {path}")
