@@ -232,8 +232,8 @@ def test_appends_do_not_leak_file_space(tmp_path):
 
 
 def test_checkpoint_copy_restores_a_damaged_file(tmp_path):
-    """A kill during a write can leave the run file unreadable; the copy kept at the checkpoint
-    is put back and trimmed to the checkpoint's rows, while a readable file is left alone."""
+    """A kill during a write can damage the run file, readable or not; before a resume the copy
+    kept at the checkpoint is always put back and trimmed to the checkpoint's rows."""
     import os
     import run_file
     p = str(tmp_path / "r.h5")
@@ -248,12 +248,13 @@ def test_checkpoint_copy_restores_a_damaged_file(tmp_path):
     run_file.save_copy(p)                      # the checkpoint: 2 frames, 5 contacts
     ck = run_file.counts(p)
     frame(2, 4)
-    assert not run_file.restore_if_unreadable(p)          # readable: untouched
-    assert run_file.counts(p)["n_frames"] == 3
+    assert run_file.restore_copy(p)            # readable or not, a resume starts from the copy
+    assert run_file.counts(p) == ck
+    frame(2, 4)
     with open(p, "r+b") as f:                  # damage: HDF5 superblock and root metadata gone
         f.write(b"\0" * 4096)
     assert not run_file.readable(p)
-    assert run_file.restore_if_unreadable(p)
+    assert run_file.restore_copy(p)
     run_file.truncate(p, **ck)
     assert run_file.counts(p) == {"n_series": 2, "n_frames": 2, "n_contacts": 5}
     with h5py.File(p, "r") as f:
@@ -262,4 +263,5 @@ def test_checkpoint_copy_restores_a_damaged_file(tmp_path):
     assert not os.path.exists(run_file.copy_path(p))
     with open(p, "r+b") as f:                  # no copy: nothing to restore
         f.write(b"\0" * 4096)
-    assert not run_file.restore_if_unreadable(p)
+    assert not run_file.restore_copy(p)
+    assert not run_file.readable(p)

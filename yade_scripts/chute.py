@@ -470,8 +470,10 @@ class Chute:
 def options_from_file(ns):
     """--resume: physics and protocol come from the run file, not the command line; exit 2 if
     the file is not a soft run file of chute.py or has no checkpoint to resume from."""
-    if run_file.restore_if_unreadable(ns.out):
-        sys.stderr.write(f"{run_options.PROG}: {ns.out} was unreadable; restored the copy kept by the last "
+    # a live checkpoint means the run did not finish: the run file itself is not trusted after a
+    # kill (a cut write can damage a chunk index behind readable attributes), its copy is
+    if os.path.isfile(checkpoint_path(ns.out)) and run_file.restore_copy(ns.out):
+        sys.stderr.write(f"{run_options.PROG}: resuming from the run file's copy kept by the last "
                          f"checkpoint ({run_file.copy_path(ns.out)})\n")
     try:
         attrs = run_file.read_attrs(ns.out)

@@ -3,7 +3,9 @@
 Every call opens and closes the file (without HDF5's file lock), so a run killed between calls leaves a file that HDF5
 can read (with `complete` false); the file is extended incrementally with gzip+shuffle chunks.
 A kill during a write itself can still damage the file, so each checkpoint also keeps a copy
-(`save_copy`, FILE.ckpt.h5) that `restore_if_unreadable` puts back before a resume.
+(`save_copy`, FILE.ckpt.h5) that `restore_copy` puts back before every resume: after a kill the
+live file is never trusted, because a write cut short can damage metadata (a chunk index) that
+the root attributes and row counts do not touch, and HDF5 may then crash the resumed process.
 Pure h5py/numpy, importable without YADE.
 """
 from __future__ import annotations
@@ -170,11 +172,13 @@ def readable(path: str) -> bool:
         return False
 
 
-def restore_if_unreadable(path: str) -> bool:
-    """Before a resume: if the run file cannot be read (a kill during a write), put back the copy
-    the last checkpoint kept; returns True if it did.  Rows after the checkpoint are trimmed by
-    truncate() as usual."""
-    if readable(path) or not os.path.isfile(copy_path(path)):
+def restore_copy(path: str) -> bool:
+    """Before a resume: put back the copy the last checkpoint kept, if there is one; returns
+    True if it did.  The copy is closed and consistent, and holds at least the rows the
+    checkpoint refers to (it is taken first); rows after the checkpoint are trimmed by truncate()
+    as usual.  A readable live file is not enough: a kill during a write can leave a damaged
+    chunk index behind readable attributes (seen as a segfault in h5py on resume)."""
+    if not os.path.isfile(copy_path(path)):
         return False
     tmp = path + ".ckpt-tmp.h5"
     shutil.copyfile(copy_path(path), tmp)
