@@ -2,7 +2,7 @@
 PY := .venv/bin/python
 SETUP_STAMP := .venv/.setup-done
 
-.PHONY: setup build test test-c test-py demo accuracy bench bench-hard bench-soft bench-continuum study study-quick clean
+.PHONY: setup build test test-c test-py demo accuracy bench bench-hard bench-soft bench-continuum study study-core study-quick clean
 
 setup: $(SETUP_STAMP)
 $(SETUP_STAMP): tools/setup.sh
@@ -46,6 +46,9 @@ STUDY_FLAGS := -s workflow/Snakefile --cores 2 --rerun-incomplete --printshellcm
 
 study: build
 	@$(SNAKEMAKE) $(STUDY_FLAGS) --configfile workflow/config/default.yaml
+
+study-core: build
+	@$(SNAKEMAKE) $(STUDY_FLAGS) --configfile workflow/config/core.yaml
 
 study-quick: build
 	@$(SNAKEMAKE) $(STUDY_FLAGS) --configfile workflow/config/quick.yaml

@@ -15,6 +15,7 @@ from .window_figure import window_figure
 from .window_runs import HardRunner, SoftRunner, continuum_exists
 
 DEFAULT_HOLDUP = 9.72   # the paper's scene: 972 spheres on a 10 x 10 base
+SOFT_POSITIONS = ("lower", "centre", "upper")
 
 
 def add_parser(sub) -> None:
@@ -38,6 +39,9 @@ def add_parser(sub) -> None:
     w.add_argument("--hard", metavar="JSON", help="soft: the hard search's window_hard.json")
     w.add_argument("--holdup", type=float, default=DEFAULT_HOLDUP, help="continuum: particles per unit base area (default 9.72)")
     w.add_argument("--closures", nargs="+", default=["jr85", "jenkins2007", "gd99"], help="continuum closures")
+    w.add_argument("--positions", nargs="+", choices=SOFT_POSITIONS, default=list(SOFT_POSITIONS),
+                   help="soft: which of the hard window's lower edge, centre and upper edge to run "
+                        "(default all three; the paper's per-k comparisons need only the centre)")
     w.add_argument("--run-args", default="", help="extra options for every run, e.g. '--block-length 50'")
     w.add_argument("-o", "--output", required=True, help="output directory")
 
@@ -79,8 +83,8 @@ def _check(args) -> None:
         raise AnalysisError(f"{args.output}: exists and is not a directory")
 
 
-def soft_plan(path: str) -> tuple[list[float], dict[float, str]]:
-    """The soft search's angles (lower edge, centre, upper edge of the hard window) and the
+def soft_plan(path: str) -> tuple[dict[str, float], dict[float, str]]:
+    """The soft search's angles by position (lower edge, centre, upper edge of the hard window) and the
     steady seed-1 hard run at each angle, from a window_hard.json; AnalysisError if the file is
     not such a result."""
     try:
@@ -100,7 +104,7 @@ def soft_plan(path: str) -> tuple[list[float], dict[float, str]]:
         raise AnalysisError(f"{path}: the hard window has no bracketed edges")
     if not files:
         raise AnalysisError(f"{path}: no steady hard run to warm-start from")
-    return sorted({round(lo, 4), round(0.5 * (lo + hi), 4), round(hi, 4)}), files
+    return {"lower": round(lo, 4), "centre": round(0.5 * (lo + hi), 4), "upper": round(hi, 4)}, files
 
 
 def _say(msg: str) -> None:
@@ -120,7 +124,9 @@ def run(args) -> int:
     _check(args)
     extra = shlex.split(args.run_args)
     if args.model == "soft":  # every input is read before OUT is made
-        thetas, files = soft_plan(args.hard)
+        at, files = soft_plan(args.hard)
+        positions = {pos: at[pos] for pos in SOFT_POSITIONS if pos in args.positions}
+        thetas = sorted(set(positions.values()))
     os.makedirs(args.output, exist_ok=True)
     js = os.path.join(args.output, f"window_{args.model}.json")
     seeds = list(range(1, args.seeds + 1))
@@ -138,7 +144,8 @@ def run(args) -> int:
         s = Search(runner, args.jobs, _say)
         s.scan(thetas, seeds[:1], args.jobs)
         res = write_result(js.replace(".json", f"_k{args.k:g}.json"), "soft", f"soft k={args.k:g}",
-                           list(s.points.values()), [], {"k": args.k, "thetas": thetas, "run_args": args.run_args})
+                           list(s.points.values()), [], {"k": args.k, "thetas": thetas, "positions": positions,
+                            "run_args": args.run_args})
         js = js.replace(".json", f"_k{args.k:g}.json")
     else:
         pts = []

@@ -76,3 +76,30 @@ def test_runs_with_other_run_args_do_not_reuse_each_others_files(tmp_path):
     a, b = runs_dir(str(tmp_path), ""), runs_dir(str(tmp_path), "--block-length 40")
     assert a.endswith("runs") and a != b
     assert runs_dir(str(tmp_path), " --block-length  40 ") == b
+
+
+def test_soft_positions_come_from_the_hard_window_and_the_workflow_finds_them(tmp_path):
+    """soft_plan gives the hard window's lower edge, centre and upper edge by name; a soft result
+    run at the centre only records that, and `wf.py soft-run` refuses an edge that was not run
+    instead of handing back the centre run under the edge's name."""
+    import subprocess
+    import sys
+    from pathlib import Path
+    from analysis.window import Edge
+    from analysis.window_cli import soft_plan
+    pts = [Point(12.5, 1, "collapsed", "below", path="a.h5"), Point(13.0, 1, "steady", "steady", path="b.h5"),
+           Point(14.0, 1, "steady", "steady", path="c.h5"), Point(14.5, 1, "accelerating", "above", path="d.h5")]
+    edges = [Edge("lower", 1, 12.5, 13.0), Edge("upper", 1, 14.0, 14.5)]
+    hard = str(tmp_path / "window_hard.json")
+    write_result(hard, "hard", "stub", pts, edges)
+    at, files = soft_plan(hard)
+    assert at == {"lower": 13.0, "centre": 13.5, "upper": 14.0}
+    assert files == {13.0: "b.h5", 14.0: "c.h5"}
+    soft = str(tmp_path / "window_soft_k2e+07.json")
+    write_result(soft, "soft", "soft", [Point(13.5, 1, "steady", "steady", path="s.h5")], [],
+                 {"thetas": [13.5], "positions": {"centre": 13.5}})
+    wf = [sys.executable, str(Path(__file__).resolve().parents[1] / "workflow" / "scripts" / "wf.py"), "soft-run", soft]
+    r = subprocess.run(wf + ["centre"], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.strip() == "s.h5", r.stderr
+    r = subprocess.run(wf + ["upper"], capture_output=True, text=True)
+    assert r.returncode == 1 and "position upper was not run" in r.stderr

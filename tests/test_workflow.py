@@ -72,25 +72,28 @@ def test_dry_run_default_plans_every_step(smk, tmp_path):
     r = _run(smk + _base("default", tmp_path) + ["-n", "--cores", "2"], timeout=120)
     assert r.returncode == 0, r.stdout + r.stderr
     stats = _job_stats(r.stdout + r.stderr)
-    # 2 k values x (window + 3 profiles), 3 closures, 3 soft time-step maps, 2 thick layers x
-    # (seed, run, profile); the rest once
-    assert stats == {"hard_window": 1, "continuum_window": 1, "soft_window": 2, "centre": 1,
+    # 4 k values x (window + centre profile) + the edge profiles of 2e5, 3 closures, 3 soft
+    # time-step maps, 2 thick layers x (seed, run, profile); the rest once
+    assert stats == {"hard_window": 1, "continuum_window": 1, "soft_window": 4, "centre": 1,
                      "soft_profile": 6, "continuum_solve": 3, "dense_run": 1, "report": 1,
                      "acc_tc": 1, "acc_averaging": 1, "acc_binary": 1, "acc_soft_dt": 3,
                      "acc_dem_stability": 1, "acc_stiffness": 1, "acc_continuum": 1,
                      "thick_seed": 2, "thick_run": 2, "thick_profile": 2,
-                     "all": 1, "total": 32}, stats
+                     "all": 1, "total": 34}, stats
     out = r.stdout + r.stderr
     assert "window_soft_k200000.json" in out and "window_soft_k2e+06.json" in out
+    assert "soft_k2e+07_centre.json" in out and "soft_k2e+07_upper.json" not in out
+    assert "soft_k200000_upper.json" in out
     assert "--theta-range 12 15" in out or "rule hard_window" in out
 
 
-@pytest.mark.parametrize("config", ["quick", "tiny"])
-def test_dry_run_other_configs(smk, tmp_path, config):
+@pytest.mark.parametrize("config,n_soft,n_profiles", [("quick", 1, 3), ("tiny", 1, 3), ("core", 4, 6)])
+def test_dry_run_other_configs(smk, tmp_path, config, n_soft, n_profiles):
     r = _run(smk + _base(config, tmp_path) + ["-n", "--cores", "2"], timeout=120)
     assert r.returncode == 0, r.stdout + r.stderr
     stats = _job_stats(r.stdout + r.stderr)
-    assert stats.get("soft_window") == 1 and stats.get("report") == 1, stats
+    assert stats.get("soft_window") == n_soft and stats.get("report") == 1, stats
+    assert stats.get("soft_profile") == n_profiles, stats
 
 
 # -- (b) ---------------------------------------------------------------------------------------
@@ -204,8 +207,10 @@ def test_slurm_profile_parses(tmp_path):
              + ["--profile", str(SLURM_PROFILE), "-n"], timeout=300)
     log = r.stdout + r.stderr
     assert r.returncode == 0, log[-5000:]
-    assert _job_stats(log).get("total") == 32, log[-3000:]
+    assert _job_stats(log).get("total") == 34, log[-3000:]
     # the per-k soft runtime estimates and the profile's per-rule resources are applied
-    # k = 2e6: 2 rounds x 500 tau / 19 tau/min x 1.5 (soft_minutes in the Snakefile) = 79 min
-    assert re.search(r"rule soft_window:(?:.|\n)*?runtime=79\b", log), log[-3000:]
+    # k = 2e6, centre only: 1 round x 500 tau / 19 tau/min x 1.5 (soft_minutes in the Snakefile)
+    # = 40 min; k = 2e5 with its edges: 2 rounds x 500 / 51 x 1.5 = 30 min
+    assert re.search(r"wildcards: k=2e\+06\n\s*resources:.*runtime=40\b", log), log[-3000:]
+    assert re.search(r"wildcards: k=200000\n\s*resources:.*runtime=30\b", log), log[-3000:]
     assert re.search(r"rule report:(?:.|\n)*?mem_mb=8000", log), log[-3000:]

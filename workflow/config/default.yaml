@@ -26,12 +26,14 @@ continuum_window:         # python -m analysis window --model continuum (Johnson
 closures: [jr85, jenkins2007, gd99]   # continuum solve --base-bc measured at the window centre
 
 soft:                     # python -m analysis window --model soft, one step per k
-  k: ["2e5", "2e6"]
-  k_listed: ["2e4", "2e7"]   # not run: add them to `k` to run them
+  # the paper's four stiffnesses (Figs. 4-11; N_c ~ k^p, Fig. 5) at the hard window's centre
+  k: ["2e4", "2e5", "2e6", "2e7"]
+  edges_k: ["2e5"]        # these k also run at the window's lower and upper edges (soft window)
   # 5 blocks of 40: the averaging map (accuracy/averaging.json) gives tau_int ~ 21 for the bulk v_x
   # and a 2 % standard error after ~111 time units; 5 x 40 = 200 gives ~1.5 %, with blocks longer
-  # than tau_int so that the block errors are not biased low
-  run_args: "--steady-window 100 --block-length 40"
+  # than tau_int so that the block errors are not biased low.  A warm start passes its first
+  # check at t = 100 at the earliest, so a run is 300 time units at least; --t-max bounds the rest
+  run_args: "--steady-window 100 --block-length 40 --t-max 600"
   # cluster runtime estimates (soft_minutes in the Snakefile): tau_estimate time units per run
   # at the measured speed for 972 spheres on one thread (tau per minute).
   tau_estimate: 500

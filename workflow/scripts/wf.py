@@ -81,7 +81,11 @@ def get(args) -> int:
 def soft_run(args) -> int:
     r = _load(args.window)
     thetas = sorted(r["thetas"])
-    theta = {"lower": thetas[0], "centre": thetas[len(thetas) // 2], "upper": thetas[-1]}[args.pos]
+    at = r.get("positions") or {"lower": thetas[0], "centre": thetas[len(thetas) // 2], "upper": thetas[-1]}
+    if args.pos not in at:
+        print(f"wf: {args.window}: position {args.pos} was not run", file=sys.stderr)
+        return 1
+    theta = at[args.pos]
     pts = [p for p in r["points"] if abs(p["theta"] - theta) < 1e-6 and p.get("path")]
     if not pts:
         print(f"wf: {args.window}: no run at theta {theta:g}", file=sys.stderr)

@@ -1,0 +1,36 @@
+# The core of the paper's study, issue 11's two-hour aim on 2 cores: make study-core.
+# The hard window (2 seeds), soft k = 2e4, 2e5, 2e6 and 2e7 warm-started at its centre (and at
+# its edges for 2e5), the continuum window and closures, the dense-start run, and the report.
+# Without the accuracy maps and the thick layers (default.yaml has them: make study).
+out: out/study-core
+jobs: 2
+python: ""
+scene_args: ""
+holdup: 9.72
+
+hard:
+  theta_range: [12, 15]
+  step: 0.5
+  tol: 0.1
+  seeds: 2
+  run_args: ""
+  runtime_min: 60
+
+continuum_window:
+  theta_range: [10, 25]
+  step: 1
+  runtime_min: 30
+
+closures: [jr85, jenkins2007, gd99]
+
+soft:
+  k: ["2e4", "2e5", "2e6", "2e7"]
+  edges_k: ["2e5"]
+  run_args: "--steady-window 100 --block-length 40 --t-max 600"
+  tau_estimate: 400
+  tau_per_min: {"2e4": 160, "2e5": 51, "2e6": 19, "2e7": 6}
+  runtime_margin: 1.5
+
+dense:
+  run_args: "--spin-up-ke 0 --t-start 10 --until-steady --t-max 1000"
+  runtime_min: 10
