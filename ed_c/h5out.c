@@ -360,7 +360,17 @@ static int write_attrs(hid_t f, Run *R)
 int h5_create(Run *R, char *err, size_t errlen)
 {
     h5_quiet();
-    hid_t f = H5Fcreate(R->S.P.out, R->S.P.overwrite ? H5F_ACC_TRUNC : H5F_ACC_EXCL, H5P_DEFAULT, H5P_DEFAULT);
+    /* every flush reopens the file and rewrites the last, partly filled gzip chunk of each
+       dataset elsewhere; HDF5 forgets the freed space at close unless the free-space manager
+       persists, and a long run's file was then ~60 % holes (ed_c/skip_map.py) */
+    hid_t fcpl = H5Pcreate(H5P_FILE_CREATE);
+    if (fcpl < 0 || H5Pset_file_space_strategy(fcpl, H5F_FSPACE_STRATEGY_FSM_AGGR, 1, 1) < 0) {
+        if (fcpl >= 0) H5Pclose(fcpl);
+        snprintf(err, errlen, "cannot set up the HDF5 file space of --out %s", R->S.P.out);
+        return -1;
+    }
+    hid_t f = H5Fcreate(R->S.P.out, R->S.P.overwrite ? H5F_ACC_TRUNC : H5F_ACC_EXCL, fcpl, H5P_DEFAULT);
+    H5Pclose(fcpl);
     if (f < 0) {
         snprintf(err, errlen, "cannot create --out %s: %s", R->S.P.out, errno ? strerror(errno) : "HDF5 error");
         return -1;

@@ -273,3 +273,21 @@ def test_output_does_not_depend_on_vector_width(exe, tmp_path):
             r = run(e, ["--out", str(out)] + args)
             assert r.returncode == 0, r.stderr
         _same_files(a, b, skip=("wall_seconds", "git_commit"))     # the copy is not in git
+
+
+def test_frequent_flushes_do_not_fill_the_file_with_holes(exe, tmp_path):
+    """Every checkpoint reopens the file and rewrites each dataset's last gzip chunk; with the
+    persistent free-space manager the freed space is reused.  Measured on this scene
+    (t 20 -> 60, a flush every 0.5): 5.2x the stored bytes without it, 1.26x with it."""
+    out = tmp_path / "r.h5"
+    r = run(exe, ["--theta", "13.4", "--t-start", "20", "--t-avg-start", "30", "--t-end", "60",
+                  "--checkpoint-every", "0.5", "--quiet", "--out", str(out)])
+    assert r.returncode == 0, r.stderr
+    stored = 0
+    with h5py.File(out, "r") as f:
+        def add(_name, obj):
+            nonlocal stored
+            if isinstance(obj, h5py.Dataset):
+                stored += obj.id.get_storage_size()
+        f.visititems(add)
+    assert os.path.getsize(out) < 1.5 * stored, (os.path.getsize(out), stored)
