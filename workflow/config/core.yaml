@@ -34,3 +34,8 @@ soft:
 dense:
   run_args: "--spin-up-ke 0 --t-start 10 --until-steady --t-max 1000"
   runtime_min: 10
+
+# issue 10's stiffness map from the runs above: a hard run at the soft centre's own θ, and every
+# k's error against it with the fit N_c ~ k^p (the other maps: default.yaml)
+accuracy:
+  maps: [stiffness]
