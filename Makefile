@@ -45,7 +45,7 @@ SNAKEMAKE := .venv/bin/snakemake
 STUDY_FLAGS := -s workflow/Snakefile --cores 2 --rerun-incomplete --printshellcmds
 
 study: build
-	@$(SNAKEMAKE) $(STUDY_FLAGS) --configfile workflow/config/default.yaml
+	@$(SNAKEMAKE) $(STUDY_FLAGS) --configfile workflow/config/default.yaml workflow/config/thick.yaml
 
 study-core: build
 	@$(SNAKEMAKE) $(STUDY_FLAGS) --configfile workflow/config/core.yaml

@@ -42,8 +42,13 @@ def smk() -> list[str]:
     return _snakemake_cmd()
 
 
+# the config files each make target gives (the Makefile): the whole study layers the thick layers on
+CONFIG_FILES = {"default": ["default", "thick"]}
+
+
 def _base(config: str, workdir: Path) -> list[str]:
-    return ["-s", str(SNAKEFILE), "--configfile", str(CONFIG / f"{config}.yaml"), "--directory", str(workdir)]
+    files = [str(CONFIG / f"{c}.yaml") for c in CONFIG_FILES.get(config, [config])]
+    return ["-s", str(SNAKEFILE), "--configfile", *files, "--directory", str(workdir)]
 
 
 def _job_stats(text: str) -> dict[str, int]:

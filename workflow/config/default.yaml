@@ -56,15 +56,4 @@ accuracy:
   averaging_t_end: 5000
   tc_runtime_min: 30
 
-# Sec. VI: thick layers, soft only, k = 2e6 at 14.5 deg (the paper's Figs. 18-22). 18 and 24
-# layers of the initial lattice: 1458 and 1944 spheres, H = 15 d and 20 d. The seed run at
-# k = 2e5 pays for the spin-up and the approach (about 3x cheaper per time unit than 2e6).
-thick:
-  layers: [18, 24]
-  theta: 14.5
-  seed_k: "2e5"
-  seed_args: "--until-steady --t-max 2000"
-  seed_tau: 1200                # cluster estimates: time units per run
-  k: "2e6"
-  run_args: "--until-steady --steady-window 100 --block-length 40 --t-max 1000"
-  run_tau: 500
+# Sec. VI's thick layers: config/thick.yaml, given after this file (make study does).
