@@ -214,8 +214,8 @@ def test_slurm_profile_parses(tmp_path):
     assert r.returncode == 0, log[-5000:]
     assert _job_stats(log).get("total") == 34, log[-3000:]
     # the per-k soft runtime estimates and the profile's per-rule resources are applied
-    # k = 2e6, centre only: 1 round x 500 tau / 19 tau/min x 1.5 (soft_minutes in the Snakefile)
-    # = 40 min; k = 2e5 with its edges: 2 rounds x 500 / 51 x 1.5 = 30 min
-    assert re.search(r"wildcards: k=2e\+06\n(?:.*\n){0,2}\s*resources:.*runtime=40\b", log), log[-3000:]
-    assert re.search(r"wildcards: k=200000\n(?:.*\n){0,2}\s*resources:.*runtime=30\b", log), log[-3000:]
+    # k = 2e6, centre only: 1 round x 500 tau / 21 tau/min x 1.5 (soft_minutes in the Snakefile)
+    # = 36 min; k = 2e5 with its edges: 2 rounds x 500 / 40 x 1.5 = 38 min
+    assert re.search(r"wildcards: k=2e\+06\n(?:.*\n){0,2}\s*resources:.*runtime=36\b", log), log[-3000:]
+    assert re.search(r"wildcards: k=200000\n(?:.*\n){0,2}\s*resources:.*runtime=38\b", log), log[-3000:]
     assert re.search(r"rule report:(?:.|\n)*?mem_mb=8000", log), log[-3000:]

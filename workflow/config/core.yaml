@@ -28,7 +28,7 @@ soft:
   edges_k: ["2e5"]
   run_args: "--steady-window 100 --block-length 40 --t-max 600"
   tau_estimate: 400
-  tau_per_min: {"2e4": 160, "2e5": 51, "2e6": 19, "2e7": 6}
+  tau_per_min: {"2e4": 90, "2e5": 40, "2e6": 21, "2e7": 8.4}   # measured here (default.yaml)
   runtime_margin: 1.5
 
 dense:

@@ -37,8 +37,8 @@ soft:                     # python -m analysis window --model soft, one step per
   # cluster runtime estimates (soft_minutes in the Snakefile): tau_estimate time units per run
   # at the measured speed for 972 spheres on one thread (tau per minute).
   tau_estimate: 500
-  # measured at the paper's divisor 70 (35, 11, 4, 1.3) and scaled by 70/15 for the default 15
-  tau_per_min: {"2e4": 160, "2e5": 51, "2e6": 19, "2e7": 6}
+  # measured at divisor 15 in make study-core (2026-12-16; 2-3 runs on 2 cores): 90, 34-44, 21, 8.4
+  tau_per_min: {"2e4": 90, "2e5": 40, "2e6": 21, "2e7": 8.4}
   runtime_margin: 1.5
 
 dense:                    # the dense-start basin run at the window centre's angle (edchute)

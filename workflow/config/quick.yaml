@@ -25,7 +25,7 @@ soft:
   k: ["2e5"]
   run_args: "--steady-window 50 --block-length 10 --t-max 300"
   tau_estimate: 300
-  tau_per_min: {"2e5": 51}   # divisor 15 (11 measured at 70, scaled by 70/15)
+  tau_per_min: {"2e5": 40}   # divisor 15, measured in make study-core
   runtime_margin: 1.5
 
 dense:
