@@ -31,7 +31,10 @@ def read(path):
                 "pos": f["snapshots/pos"][()], "off": f["contacts/frame_offset"][()]}
 
 
-def test_resume_after_kill_gives_the_same_frames(tmp_path):
+@pytest.mark.parametrize("run_file_deleted", [False, True])
+def test_resume_after_kill_gives_the_same_frames(tmp_path, run_file_deleted):
+    """run_file_deleted: as snakemake does to a failed or incomplete job's outputs; the checkpoint
+    and the run file's copy it kept are enough to resume."""
     ref_path, cut_path = tmp_path / "ref.h5", tmp_path / "cut.h5"
     r = run_yade(CHUTE, [*ARGS, "--progress-every", "0.5", "--out", str(ref_path)], timeout=180)
     assert r.returncode == 0, r.stderr
@@ -50,6 +53,8 @@ def test_resume_after_kill_gives_the_same_frames(tmp_path):
     killed = read(cut_path)  # readable after the kill
     assert not killed["complete"] and 10 <= len(killed["t"]) < len(ref["t"])
     assert os.path.exists(str(cut_path) + ".ckpt.h5")     # the copy kept by the checkpoint
+    if run_file_deleted:
+        os.remove(cut_path)
 
     r = run_yade(CHUTE, ["--out", str(cut_path), "--resume"], timeout=180)
     assert r.returncode == 0, r.stderr

@@ -70,8 +70,7 @@ def git_commit() -> str:
         return "unknown"
 
 
-def checkpoint_path(out: str) -> str:
-    return out + ".ckpt.yade.gz"
+checkpoint_path = run_file.checkpoint_path
 
 
 class Chute:

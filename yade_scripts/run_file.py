@@ -155,6 +155,11 @@ def copy_path(path: str) -> str:
     return path + ".ckpt.h5"
 
 
+def checkpoint_path(path: str) -> str:
+    """chute.py's YADE checkpoint (O.save) of the run in `path`."""
+    return path + ".ckpt.yade.gz"
+
+
 def save_copy(path: str) -> None:
     """Copy the (closed, consistent) run file next to it, atomically: the state a checkpoint
     taken right after this refers to."""

@@ -17,6 +17,7 @@ if REPO not in sys.path:
     sys.path.insert(0, REPO)  # the shared contract/ package
 
 from contract import steady  # noqa: E402
+import run_file  # noqa: E402  (yade_scripts/ is on the path wherever this module is)
 
 PROG = "chute.py"
 
@@ -282,7 +283,11 @@ def validate(ns: argparse.Namespace) -> argparse.Namespace:
     if os.path.isdir(ns.out):
         raise OptionError(f"--out {ns.out} is a directory, not a run file")
     if ns.resume:
-        if not os.path.isfile(ns.out):
+        # a workflow engine may delete the run file of a killed job (snakemake removes the outputs
+        # of a failed job, and an incomplete job's before rerunning it); the checkpoint and the
+        # run file's copy it kept (run_file.copy_path) survive, and the resume restores the copy
+        if not os.path.isfile(ns.out) and not (os.path.isfile(run_file.copy_path(ns.out))
+                                               and os.path.isfile(run_file.checkpoint_path(ns.out))):
             raise OptionError(f"--resume: no run file {ns.out}")
     elif os.path.exists(ns.out) and not ns.overwrite:
         raise OptionError(f"{ns.out} exists (use --overwrite to replace it or --resume to continue it)")
