@@ -799,7 +799,7 @@ def section_basins(ps: Sequence[Profile], out: str, verdicts: dict[int, RunVerdi
 
 
 CSS = """body{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em}
-table{border-collapse:collapse;font-size:0.85em;margin:0.5em 0}td,th{border:1px solid #bbb;padding:2px 6px}
+table{border-collapse:collapse;font-size:0.85em;margin:0.5em 0;display:block;max-width:100%;overflow-x:auto}td,th{border:1px solid #bbb;padding:2px 6px}
 img{max-width:100%}.note{color:#a33;font-style:italic}figcaption{font-size:0.85em;color:#333}
 .notsteady{color:#fff;background:#c00;font-weight:bold;padding:0 3px;border-radius:2px;white-space:nowrap}
 .warn{border:2px solid #c00;padding:4px 8px;color:#800;font-weight:bold}"""
