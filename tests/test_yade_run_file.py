@@ -231,6 +231,14 @@ def test_appends_do_not_leak_file_space(tmp_path):
     assert os.path.getsize(p) < 2.0 * _stored_bytes(p)
 
 
+def _readable(run_file, path) -> bool:
+    try:
+        run_file.counts(path)
+        return True
+    except (OSError, KeyError):
+        return False
+
+
 def test_checkpoint_copy_restores_a_damaged_file(tmp_path):
     """A kill during a write can damage the run file, readable or not; before a resume the copy
     kept at the checkpoint is always put back and trimmed to the checkpoint's rows."""
@@ -253,7 +261,7 @@ def test_checkpoint_copy_restores_a_damaged_file(tmp_path):
     frame(2, 4)
     with open(p, "r+b") as f:                  # damage: HDF5 superblock and root metadata gone
         f.write(b"\0" * 4096)
-    assert not run_file.readable(p)
+    assert not _readable(run_file, p)
     assert run_file.restore_copy(p)
     run_file.truncate(p, **ck)
     assert run_file.counts(p) == {"n_series": 2, "n_frames": 2, "n_contacts": 5}
@@ -264,4 +272,4 @@ def test_checkpoint_copy_restores_a_damaged_file(tmp_path):
     with open(p, "r+b") as f:                  # no copy: nothing to restore
         f.write(b"\0" * 4096)
     assert not run_file.restore_copy(p)
-    assert not run_file.readable(p)
+    assert not _readable(run_file, p)

@@ -168,15 +168,6 @@ def save_copy(path: str) -> None:
     os.replace(tmp, copy_path(path))
 
 
-def readable(path: str) -> bool:
-    try:
-        counts(path)
-        read_attrs(path)
-        return True
-    except (OSError, KeyError):
-        return False
-
-
 def restore_copy(path: str) -> bool:
     """Before a resume: put back the copy the last checkpoint kept, if there is one; returns
     True if it did.  The copy is closed and consistent, and holds at least the rows the
