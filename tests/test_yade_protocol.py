@@ -258,7 +258,11 @@ def test_until_steady_drops_a_window_that_fails_its_own_check(tmp_path):
     assert a["steady_windows_dropped"] >= 1 and math.isfinite(a["t_dropped_window"])
     with h5py.File(out, "r") as f:
         st = f["snapshots/t"][()]
+        ts = f["timeseries/t"][()]
         assert f["contacts/frame_offset"].shape[0] == st.size + 1
+    # the series (and so the criterion) goes on after the drop: it once stopped at the dropped
+    # window's end and the run went blind to --t-max
+    assert ts[-1] > a["t_dropped_window"] + 2 + 1, (ts[-1], a["t_dropped_window"])
     assert st.size == 0 or (math.isfinite(a["t_avg_start"]) and st[0] >= a["t_avg_start"] - a["dt"])
     if r.returncode == 3:
         assert a["steady_verdict"] in ("accelerating", "collapsed") and a["stop_reason"]

@@ -129,7 +129,11 @@ class Chute:
             tasks["snapshot"] = schedule.Task("snapshot", self.t_avg_start, ns.dt_snapshot, self.t_end)
         tasks["health"] = schedule.Task("health", 0.0, HEALTH_PERIOD, t_stop)
         it = self.O.iter
-        self.next = {name: self.next[name] if name in self.next and name in self.tasks
+        # a kept task never points before the current iteration: _take fires on equality, so a
+        # sample left behind (the series row at the end of a dropped window, which the old plan
+        # ended on) would otherwise stop that task for the rest of the run
+        self.next = {name: max(self.next[name], task.first_at_or_after(it, self.dt))
+                     if name in self.next and name in self.tasks
                      else task.first_at_or_after(it, self.dt) for name, task in tasks.items()}
         self.tasks = tasks
         self.n_total = schedule.total_iterations(t_stop, self.dt)
