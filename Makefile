@@ -44,14 +44,20 @@ bench-continuum: setup
 SNAKEMAKE := .venv/bin/snakemake
 STUDY_FLAGS := -s workflow/Snakefile --cores 2 --rerun-incomplete --printshellcmds
 
+# each ends with the study's measured time by Snakemake's own records (workflow/scripts/study_times.py)
+STUDY_TIMES := $(PY) workflow/scripts/study_times.py
+
 study: build
 	@$(SNAKEMAKE) $(STUDY_FLAGS) --configfile workflow/config/default.yaml workflow/config/thick.yaml
+	@$(STUDY_TIMES) out/study --json out/study/study_times.json
 
 study-core: build
 	@$(SNAKEMAKE) $(STUDY_FLAGS) --configfile workflow/config/core.yaml
+	@$(STUDY_TIMES) out/study-core --json out/study-core/study_times.json
 
 study-quick: build
 	@$(SNAKEMAKE) $(STUDY_FLAGS) --configfile workflow/config/quick.yaml
+	@$(STUDY_TIMES) out/study-quick --json out/study-quick/study_times.json
 
 clean:
 	@$(MAKE) -s -C ed_c clean

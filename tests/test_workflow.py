@@ -124,7 +124,17 @@ def test_tiny_end_to_end(smk, tmp_path):
     if st["status"] == "ok":
         assert Path(tmp_path, st["profile"]).is_file()
     assert "13 of 13 steps (100%) done" in log or "steps (100%) done" in log
-    print(f"tiny study: {time.time() - t0:.0f} s")
+    # Snakemake's own records give the study's measured time: one job per step it ran
+    sys.path.insert(0, str(ROOT / "workflow" / "scripts"))
+    import study_times
+    jobs = study_times.jobs_under(study_times.read_records(str(tmp_path / ".snakemake" / "metadata")),
+                                  "study", str(tmp_path))
+    ran = _job_stats(log)
+    assert {j.rule for j in jobs} == {r for r, n in ran.items() if r != "total" and n}, (jobs, ran)
+    s = study_times.summary(jobs)
+    assert s["jobs"] == ran["total"], (s, ran)
+    assert 0 < s["busy"] <= s["span"] <= time.time() - t0 + 5, s
+    print(f"tiny study: {time.time() - t0:.0f} s (busy {s['busy']:.0f} s by Snakemake's records)")
 
 
 # -- (c) ---------------------------------------------------------------------------------------
