@@ -103,11 +103,25 @@ def _names(ps: Sequence[Profile]) -> str:
     return "; ".join(f"{p.label} ({os.path.basename(p.path)})" for p in ps)
 
 
-def reference_profile(particles: Sequence[Profile]) -> Profile | None:
-    """Hard if present, else the stiffest soft run: the paper's reference for comparisons."""
+def _theta(p: Profile) -> float:
+    return float(p.attrs.get("theta_deg", float("nan")))
+
+
+def common_theta(ps: Sequence[Profile]) -> float | None:
+    """The θ most of `ps` share (the first such in input order), None for none."""
+    thetas = [_theta(p) for p in ps if math.isfinite(_theta(p))]
+    return max(thetas, key=lambda t: (thetas.count(t), -thetas.index(t))) if thetas else None
+
+
+def reference_profile(particles: Sequence[Profile], theta: float | None = None) -> Profile | None:
+    """Hard if present, else the stiffest soft run: the paper's reference for comparisons.  With
+    `theta`, the hard profile nearest that θ (the first in input order among equals), so that a
+    soft or continuum profile is compared with hard at its own angle when such a run is given."""
     hard = [p for p in particles if p.model == "hard"]
     if hard:
-        return hard[0]
+        if theta is None or not math.isfinite(theta):
+            return hard[0]
+        return min(hard, key=lambda p: abs(_theta(p) - theta) if math.isfinite(_theta(p)) else math.inf)
     soft = sorted((p for p in particles if p.model == "soft"), key=lambda p: -float(p.attrs.get("k", 0)))
     return soft[0] if soft else None
 
@@ -295,7 +309,8 @@ def section_contacts(particles: Sequence[Profile], out: str) -> Section:
 
 def section_profiles(particles: Sequence[Profile], continua: Sequence[Profile], out: str) -> list[Section]:
     secs = []
-    ref = reference_profile(particles)
+    # hard vs soft: the hard run at the soft runs' own θ if one is given
+    ref = reference_profile(particles, common_theta([p for p in particles if p.model == "soft"]))
     for fig_id, q, gname, label, paper in PROFILE_FIGURES:
         s = Section(fig_id, f"{paper} — {q} profiles (hard vs soft)")
         have = [p for p in particles if p.groups.get(gname) is not None and q in p.groups[gname].data]
@@ -512,7 +527,7 @@ def section_diffusion(particles: Sequence[Profile], out: str, closures, why: str
 
 def section_continuum(particles: Sequence[Profile], continua: Sequence[Profile], out: str) -> Section:
     s = Section("continuum_vs_particles", "Continuum solution against the particle profiles")
-    ref = reference_profile(particles)
+    ref = reference_profile(particles, common_theta(continua))
     if not continua:
         s.note("No input: no continuum profile file.")
         return s

@@ -86,6 +86,25 @@ def test_inputs_sharing_a_label_are_told_apart():
     assert labels[3] == "soft k=2e+05"
 
 
+def test_reference_is_the_hard_run_at_the_compared_angle():
+    """Soft runs at 13.4375° are compared with hard at 13.4375°, not with the first hard input
+    (the window's centre run at 13.5°); the continuum with hard at its own θ."""
+    from analysis.report import common_theta, reference_profile
+    from analysis.schema import Profile
+
+    def prof(model, theta, path, **kw):
+        return Profile(path=path, attrs={"model": model, "theta_deg": theta, **kw}, groups={})
+    centre, same = prof("hard", 13.5, "/r/c.h5"), prof("hard", 13.4375, "/r/s.h5")
+    softs = [prof("soft", 13.4375, f"/r/k{k}.h5", k=k) for k in (2e5, 2e6)] + [prof("soft", 12.75, "/r/lo.h5")]
+    ps = [centre, same] + softs
+    assert common_theta(softs) == 13.4375
+    assert reference_profile(ps, common_theta(softs)) is same
+    assert reference_profile(ps, 13.5) is centre
+    assert reference_profile(ps) is centre                      # no θ: the first hard input
+    assert reference_profile(ps, common_theta([])) is centre
+    assert reference_profile(softs, 13.4375).attrs["k"] == 2e6   # no hard: the stiffest soft
+
+
 def _stopped_copy(src: Path, dst: Path, reason: str = "inelastic collapse at t=3 (test)") -> Path:
     """A hard run stopped before its averaging window: /timeseries but no /profiles."""
     import shutil

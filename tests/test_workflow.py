@@ -78,13 +78,14 @@ def test_dry_run_default_plans_every_step(smk, tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
     stats = _job_stats(r.stdout + r.stderr)
     # 4 k values x (window + centre profile) + the edge profiles of 2e5, 3 closures, 3 soft
-    # time-step maps, 2 thick layers x (seed, run, profile); the rest once
+    # time-step maps, 2 thick layers x (seed, run, profile); the rest once (hard_soft_centre: the
+    # hard run at the soft runs' θ, for the report and the stiffness map)
     assert stats == {"hard_window": 1, "continuum_window": 1, "soft_window": 4, "centre": 1,
                      "soft_profile": 6, "continuum_solve": 3, "dense_run": 1, "report": 1,
                      "acc_tc": 1, "acc_averaging": 1, "acc_binary": 1, "acc_soft_dt": 3,
                      "acc_dem_stability": 1, "acc_stiffness": 1, "acc_continuum": 1,
-                     "thick_seed": 2, "thick_run": 2, "thick_profile": 2,
-                     "all": 1, "total": 34}, stats
+                     "thick_seed": 2, "thick_run": 2, "thick_profile": 2, "hard_soft_centre": 1,
+                     "all": 1, "total": 35}, stats
     out = r.stdout + r.stderr
     assert "window_soft_k200000.json" in out and "window_soft_k2e+06.json" in out
     assert "soft_k2e+07_centre.json" in out and "soft_k2e+07_upper.json" not in out
@@ -98,6 +99,7 @@ def test_dry_run_other_configs(smk, tmp_path, config, n_soft, n_profiles):
     assert r.returncode == 0, r.stdout + r.stderr
     stats = _job_stats(r.stdout + r.stderr)
     assert stats.get("soft_window") == n_soft and stats.get("report") == 1, stats
+    assert stats.get("hard_soft_centre") == 1, stats
     assert stats.get("soft_profile") == n_profiles, stats
 
 
@@ -116,7 +118,7 @@ def test_tiny_end_to_end(smk, tmp_path):
     for f in ("window/window_hard.json", "window/window_continuum.json", "window/window_soft_k50000.json",
               "centre.json", "hard_dense.h5", "continuum/continuum_jr85.json",
               "profiles/soft_k50000_centre.json", "accuracy/tc.json", "accuracy/stiffness.json",
-              "accuracy/runs/stiffness_hard.h5", "thick/thick_layers6.json", "report/map_tc.png"):
+              "hard_soft_centre.h5", "thick/thick_layers6.json", "report/map_tc.png"):
         assert (out / f).is_file(), f
     import json
     st = json.loads((out / "profiles" / "soft_k50000_upper.json").read_text())
@@ -129,10 +131,10 @@ def test_tiny_end_to_end(smk, tmp_path):
     import study_times
     jobs = study_times.jobs_under(study_times.read_records(str(tmp_path / ".snakemake" / "metadata")),
                                   "study", str(tmp_path))
-    ran = _job_stats(log)
-    assert {j.rule for j in jobs} == {r for r, n in ran.items() if r != "total" and n}, (jobs, ran)
+    ran = _job_stats(log)   # "all" is the target rule: no output, no record
+    assert {j.rule for j in jobs} == {r for r, n in ran.items() if r not in ("total", "all") and n}, (jobs, ran)
     s = study_times.summary(jobs)
-    assert s["jobs"] == ran["total"], (s, ran)
+    assert s["jobs"] == ran["total"] - ran.get("all", 0), (s, ran)
     assert 0 < s["busy"] <= s["span"] <= time.time() - t0 + 5, s
     print(f"tiny study: {time.time() - t0:.0f} s (busy {s['busy']:.0f} s by Snakemake's records)")
 

@@ -69,3 +69,5 @@ set-resources:
     mem_mb: 12000          # 1944 spheres: a profile reads ~2x the snapshots of a 972-sphere run
   acc_stiffness:
     mem_mb: 4000
+  hard_soft_centre:
+    runtime: 15            # one hard run, warm start, until steady (~1 min measured)
