@@ -7,6 +7,9 @@
 #include <stdlib.h>
 #include <string.h>
 #include <stdio.h>
+#ifdef __AVX512F__
+#include <immintrin.h>
+#endif
 
 /* ---------------- event times ---------------- */
 /* pair (i,k): both evaluated at the later of their reference times; pure in the two states */
@@ -134,6 +137,8 @@ void compute_cross(Sim *S, int i)
 /* Pair times of i with the candidates k (gathered from the cells first), then the few that
  * collide are offered to both partners. */
 #define CAND_MAX 256
+/* pair_times writes its results in whole blocks of 8 */
+_Static_assert(CAND_MAX % 8 == 0 && ED_NLMAX % 8 == 0, "candidate arrays must hold whole blocks of 8");
 /* offer the pair times tt of i with cand to both partners */
 static inline void offer(Sim *S, int i, const int32_t *cand, const double *tt, int n)
 {
@@ -218,13 +223,18 @@ static void pair_times(const double *PK, const double *pi, const int32_t *cand,
         vd disc = b * b - a * cc;
         vl pos = disc > zero;
         vd sq = vsel(pos, disc, zero);
+#ifdef __AVX512F__
+        /* one 512-bit root: the lane loop compiles to two 256-bit halves spilled through the
+         * stack, whose reload as one 512-bit vector stalls on store forwarding */
+        sq = (vd)_mm512_sqrt_pd((__m512d)sq);
+#else
         for (int l = 0; l < 8; l++) sq[l] = __builtin_sqrt(sq[l]);
+#endif
         vd hit = tr + cc / (sq - b);
         vd res = vsel(pos, hit, inf);
         res = vsel(cc <= zero, tr, res);
         res = vsel(b < zero, res, inf);
-        int nl = n - m0 < 8 ? n - m0 : 8;
-        for (int l = 0; l < nl; l++) tt[m0 + l] = res[l];
+        memcpy(tt + m0, &res, sizeof res);     /* whole blocks: tt has room up to n rounded up to 8 */
     }
 }
 
@@ -454,15 +464,40 @@ void scan_nl(Sim *S, int i, int fresh_only)
         s0[nn] = e[4*m+1] * L0; s1[nn] = e[4*m+2] * L1; s2[nn] = e[4*m+3] * L2;
         nn++;
     }
-    if (nn == 0) return;
+    if (nn == 0 && fresh_only) return;
     pair_times(S->pk, S->pk + 8*(size_t)i, cand, s0, s1, s2, nn, no_gravity, 0, tt);  /* box: no gravity */
-    offer(S, i, cand, tt, nn);
+    /* kept by i alone, not offered to the partners (EDMD's choice): the later-scanned sphere of
+     * every unchanged pair holds its time, so the calendar's minimum is still the next event, and
+     * the scan touches no other sphere's line */
+    if (fresh_only) {
+        for (int m = 0; m < nn; m++)
+            if (tt[m] < S->hor[i]) ev_insert(S, i, tt[m], cand[m], S->cnt[cand[m]]);
+        return;
+    }
+    /* a whole scan (i's line was cleared): the ED_KEV + 1 earliest in registers, in the order
+     * ev_insert would keep them (stable); the first ED_KEV are i's line, the next its horizon */
+    double bt[ED_KEV + 1];
+    int32_t bp[ED_KEV + 1];
+    for (int q = 0; q <= ED_KEV; q++) { bt[q] = ED_INF; bp[q] = -1; }
+    for (int m = 0; m < nn; m++) {
+        double t = tt[m];
+        if (!(t < bt[ED_KEV])) continue;
+        int q = ED_KEV;
+        while (q > 0 && bt[q - 1] > t) { bt[q] = bt[q - 1]; bp[q] = bp[q - 1]; q--; }
+        bt[q] = t; bp[q] = cand[m];
+    }
+    EvList *L = S->ev + i;
+    int nk = 0;
+    for (; nk < ED_KEV && bt[nk] < ED_INF; nk++) { L->t[nk] = bt[nk]; L->p[nk] = bp[nk]; L->c[nk] = S->cnt[bp[nk]]; }
+    S->ev_n[i] = (uint8_t)nk;
+    S->hor[i] = bt[ED_KEV];
+    S->tcoll[i] = bt[0];
 }
 
 void scan_full(Sim *S, int i)
 {
-    ev_clear(S, i);
     if (S->nl_on) { scan_nl(S, i, 0); return; }
+    ev_clear(S, i);
     scan_cells(S, i, S->nbr + (size_t)27 * S->cell[i], S->nbw + (size_t)81 * S->cell[i], 27);
     if (S->geo == GEO_CHUTE && S->U[3*i+1] <= 1) base_scan(S, i);
 }
