@@ -10,6 +10,13 @@
 #define DONE (1.0 + 1e-9)       /* finished when every pair is at least this far apart */
 #define RELAX 0.9               /* fraction of half the overlap each sphere moves per pair */
 
+/* round(q) (halves away from zero) without the library call: q - trunc(q) is exact */
+static inline double round_half_away(double q)
+{
+    double r = trunc(q), f = q - r;
+    return f >= 0.5 ? r + 1.0 : (f <= -0.5 ? r - 1.0 : r);
+}
+
 static double wrap(double a, double L) { a -= L * floor(a / L); return a >= L ? a - L : a; }
 
 int box_fluid_start(double *x, int n, double L, Rng *rng, int max_sweeps)
@@ -23,6 +30,25 @@ int box_fluid_start(double *x, int n, double L, Rng *rng, int max_sweeps)
     if (!head || !next || !dx) { free(head); free(next); free(dx); return -1; }
     for (int i = 0; i < n; i++)
         for (int a = 0; a < 3; a++) x[3*i+a] = rng_uniform(rng) * L;
+    /* each cell's 14 half-shell neighbour cells, and whether the pair of cells straddles the
+     * box edge: only then can round(d / L) be nonzero (with nc >= 5 a pair of spheres in
+     * adjacent interior cells is closer than 2 w < L / 2), so elsewhere the image shift is
+     * skipped; d then keeps the same value (d - L * round(d / L) == d for |d| < L / 2, up to the
+     * sign of an exact zero, which no sum below can carry) */
+    int *nb = malloc(ncell * 14 * sizeof *nb);
+    unsigned char *edge = malloc(ncell * 14);
+    if (!nb || !edge) { free(head); free(next); free(dx); free(nb); free(edge); return -1; }
+    for (int cx = 0; cx < nc; cx++)
+        for (int cy = 0; cy < nc; cy++)
+            for (int cz = 0; cz < nc; cz++) {
+                size_t c0 = ((size_t)cx * nc + cy) * nc + cz;
+                for (int q = 13; q < 27; q++) {
+                    int ox = q / 9 - 1, oy = (q / 3) % 3 - 1, oz = q % 3 - 1;
+                    int X = cx + ox, Y = cy + oy, Z = cz + oz;
+                    nb[14 * c0 + q - 13] = (((X + nc) % nc) * nc + (Y + nc) % nc) * nc + (Z + nc) % nc;
+                    edge[14 * c0 + q - 13] = nc < 5 || X < 0 || X >= nc || Y < 0 || Y >= nc || Z < 0 || Z >= nc;
+                }
+            }
     int sweep = 0, clean = 0;
     for (; sweep < max_sweeps && !clean; sweep++) {
         for (size_t c = 0; c < ncell; c++) head[c] = -1;
@@ -38,16 +64,16 @@ int box_fluid_start(double *x, int n, double L, Rng *rng, int max_sweeps)
             for (int cy = 0; cy < nc; cy++)
                 for (int cz = 0; cz < nc; cz++) {
                     int c0 = (cx * nc + cy) * nc + cz;
+                    if (head[c0] < 0) continue;
                     /* the 13 + 1 half-shell neighbour cells, each pair once */
                     for (int q = 13; q < 27; q++) {
-                        int ox = q / 9 - 1, oy = (q / 3) % 3 - 1, oz = q % 3 - 1;
-                        int c1 = (((cx + ox + nc) % nc) * nc + (cy + oy + nc) % nc) * nc + (cz + oz + nc) % nc;
+                        int c1 = nb[14 * (size_t)c0 + q - 13], ed = edge[14 * (size_t)c0 + q - 13];
                         for (int i = head[c0]; i >= 0; i = next[i])
                             for (int k = q == 13 ? next[i] : head[c1]; k >= 0; k = next[k]) {
                                 double d[3], r2 = 0.0;
                                 for (int a = 0; a < 3; a++) {
                                     d[a] = x[3*i+a] - x[3*k+a];
-                                    d[a] -= L * round(d[a] / L);
+                                    if (ed) d[a] -= L * round_half_away(d[a] / L);
                                     r2 += d[a] * d[a];
                                 }
                                 if (r2 >= CONTACT * CONTACT) continue;
@@ -62,6 +88,6 @@ int box_fluid_start(double *x, int n, double L, Rng *rng, int max_sweeps)
         if (clean) break;
         for (int i = 0; i < 3 * n; i++) x[i] = wrap(x[i] + dx[i], L);
     }
-    free(head); free(next); free(dx);
+    free(head); free(next); free(dx); free(nb); free(edge);
     return clean ? sweep : -1;
 }

@@ -38,8 +38,13 @@ static void seg_add(Meas *M, int b, double lo, double hi, double ext, const doub
     int j0 = (int)floor(lo * 10.0), j1 = (int)floor(hi * 10.0);
     if (j0 < 0) j0 = 0;
     if (j1 > M->nf - 1) j1 = M->nf - 1;
+    /* strip j is [j / 10, (j + 1) / 10): each bound computed once (the same division, so the
+     * same value), and the bounds clipped by comparisons (no NaN here) instead of fmax/fmin calls */
+    double bj = j0 / 10.0;
     for (int j = j0; j <= j1; j++) {
-        double a = fmax(lo, j / 10.0), c = fmin(hi, (j + 1) / 10.0);
+        double bn = (j + 1) / 10.0;
+        double a = lo > bj ? lo : bj, c = hi < bn ? hi : bn;
+        bj = bn;
         if (c <= a) continue;
         double f = (c - a) / ext, *s = strip(M, b, j);
         for (int k = 0; k < 6; k++) s[A_SIG + k] += f * sig[k];

@@ -65,6 +65,9 @@ static void after_collision(Sim *S, int i, int j)
     scan_full(S, i);
     heap_update(S, i);
     if (j >= 0) { scan_full(S, j); heap_update(S, j); }
+    /* box lists: a line holds only its own scan's times, so few former partners hold i as
+     * their head; a stale head costs less at the top of the calendar than this search */
+    if (S->nl_on) return;
     ev_fix_partners(S, i, &oi, ni);
     if (j >= 0) ev_fix_partners(S, j, &oj, nj);
 }

@@ -108,8 +108,15 @@ static inline void pk_sync(Sim *S, int i)
     q[6] = S->t0[i];
 }
 
+/* round(q), halves away from zero, inline (the library call is a measurable share of a
+ * collision): q - trunc(q) is exact, so this is round() bit for bit */
+static inline double round_half_away(double q)
+{
+    double r = trunc(q), f = q - r;
+    return f >= 0.5 ? r + 1.0 : (f <= -0.5 ? r - 1.0 : r);
+}
 /* nearest-image shift of a separation dx along a periodic axis of length L */
-static inline double shift_of(double dx, double L) { return round(dx / L) * L; }
+static inline double shift_of(double dx, double L) { return round_half_away(dx / L) * L; }
 /* centre of base sphere b (chute), in the primary cell */
 static inline void base_centre(const Sim *S, int b, double c[3])
 {
