@@ -45,12 +45,15 @@ def section_thick(ps: Sequence[Profile], out: str, closures, why: str, verdicts:
         d = p.coarse.data
         b = density_bump(d["y"], d["nu"], p.coarse.err("nu"), profile_height(p))
         v = verdicts.get(id(p))
-        rows.append([thick_label(p), v.name if v else "?", b.y, b.excess, b.err, b.z, b.n_fit,
-                     float(max(d["nu"]))])
-    s.para(f"Density bump: ν of the 1 d strips minus a straight line fitted to the bulk ν outside "
-           f"{BUMP_WINDOW[0]:g} ≤ y ≤ {BUMP_WINDOW[1]:g}; the largest excess inside, with the strip's block "
-           "error (the paper: a small bump near y = 10 at H = 15 d, more prominent at H = 20 d).")
-    s.table(("run", "verdict", "bump at y [d]", "Δν", "block error", "Δν / error", "strips fitted", "max ν"), rows)
+        rows.append([thick_label(p), v.name if v else "?", b.y_max, b.nu_max, b.y, b.excess, b.err, b.z,
+                     b.n_fit, b.fit_rms, "yes" if b.line_fits else "no: curved, Δν is curvature"])
+    s.para(f"Density bump: where ν is largest in the bulk, and ν of the 1 d strips minus a straight line "
+           f"fitted to the bulk ν outside {BUMP_WINDOW[0]:g} ≤ y ≤ {BUMP_WINDOW[1]:g}: the largest excess "
+           "inside, with the strip's block error (the paper: a small bump near y = 10 at H = 15 d, more "
+           "prominent at H = 20 d). The excess means a bump only where the line fits the strips outside "
+           "the window (residual RMS within 3 block errors); on a curved profile it measures the curvature.")
+    s.table(("run", "verdict", "max ν at y [d]", "max ν", "bump at y [d]", "Δν", "block error", "Δν / error",
+             "strips fitted", "line residual RMS", "line fits"), rows)
     if closures is None:
         s.note(f"No closures: {why}.")
         return s
@@ -59,6 +62,7 @@ def section_thick(ps: Sequence[Profile], out: str, closures, why: str, verdicts:
         crows += closure_rows(thick_label(p), p.coarse.data, closures, float(p.attrs.get("e", 0.9)), CLOSURES,
                               closure_predictions)
     s.para(f"Closures at the measured ν and T on the strips with ν > {DENSE_NU:g} only: RMS and max relative "
-           "deviation (%) of the closure from the measurement, scale = max |measurement| there.")
+           "deviation (%) of the closure from the measurement, scale = max |measurement| there; μ measured "
+           "as −τ_xy / (dv_x/dy) (Eq. 43; the paper finds P and μ deviating most, Γ and q_y least).")
     s.table(("run", "closure", "quantity", "strips with ν > 0.5", "RMS [%]", "max [%]"), crows)
     return s

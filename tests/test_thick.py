@@ -21,6 +21,17 @@ def test_a_bump_on_a_sloped_profile_is_found_at_its_place_and_height():
     assert b.excess == pytest.approx(0.02, abs=0.002) and b.z == pytest.approx(5.0, abs=0.6)
 
 
+def test_a_dome_is_not_taken_for_a_bump():
+    """ν rising to a maximum and falling (a dome): the line outside the window leaves the
+    curvature inside as "excess"; the fit quality says so, and the maximum is where it is."""
+    nu = 0.545 - 0.0012 * (Y - 9.5) ** 2
+    b = density_bump(Y, nu, np.full(Y.size, 0.0015), h=20.5)
+    assert b.excess > 0.02 and not b.line_fits
+    assert b.y_max == 9.5 and b.nu_max == pytest.approx(0.545)
+    bump = 0.58 - 0.004 * Y + 0.02 * np.exp(-0.5 * ((Y - 10.5) / 0.8) ** 2)
+    assert density_bump(Y, bump, np.full(Y.size, 0.004), h=20.5).line_fits
+
+
 def test_no_bump_on_a_straight_profile():
     nu = 0.58 - 0.004 * Y
     b = density_bump(Y, nu, np.full(Y.size, 0.004), h=20.5)
