@@ -174,9 +174,16 @@ static void pair_times(const double *PK, const double *pi, const int32_t *cand,
         /* the candidates' packed rows (one 64-byte line each) as 8 vectors, transposed into
          * the columns x, v, t0; lanes past n repeat the first candidate */
         vd r[8];
+#pragma GCC unroll 8
         for (int l = 0; l < 8; l++) {
             int m = m0 + l < n ? m0 + l : m0;
+#ifdef __AVX512F__
+            /* one 512-bit load per row (pk is 64-byte aligned): memcpy became two 256-bit
+             * copies through the stack, reloaded whole, which stalls on store forwarding */
+            r[l] = (vd)_mm512_load_pd(PK + 8 * (size_t)cand[m]);
+#else
             memcpy(&r[l], PK + 8 * (size_t)cand[m], sizeof r[l]);
+#endif
         }
         const vl lo1 = {0, 8, 2, 10, 4, 12, 6, 14}, hi1 = {1, 9, 3, 11, 5, 13, 7, 15};
         const vl lo2 = {0, 1, 8, 9, 4, 5, 12, 13}, hi2 = {2, 3, 10, 11, 6, 7, 14, 15};
