@@ -6,6 +6,8 @@ from __future__ import annotations
 import os
 from typing import Sequence
 
+import numpy as np
+
 from contract.profile_file import Profile
 
 from .figures import new_figure, plot_profile, save
@@ -35,6 +37,16 @@ def section_thick(ps: Sequence[Profile], out: str, closures, why: str, verdicts:
             plot_profile(ax, p, d["y"], d[q], p.coarse.err(q), i)
             ax.set_xlabel(lab)
     axes[0].set_ylabel("y  [d]")
+    # axes on the layer, not on the empty strips above it; ν on the dense part (ν > half its
+    # maximum), where the bump would be, not on the base's and the surface's tails
+    top = max(profile_height(p) for p in have) + 1.5
+    for ax in axes:
+        ax.set_ylim(0.0, top)
+    dense = np.concatenate([p.coarse.data["nu"][np.isfinite(p.coarse.data["nu"])] for p in have])
+    dense = dense[dense > 0.5 * dense.max()] if dense.size and dense.max() > 0 else dense
+    if dense.size:
+        pad = 0.1 * max(float(dense.max() - dense.min()), 0.01)
+        axes[1].set_xlim(float(dense.min()) - pad, float(dense.max()) + pad)
     axes[1].axhspan(*BUMP_WINDOW, color="0.9", zorder=0)
     axes[0].legend(fontsize=6)
     save(fig, os.path.join(out, "fig18_22_thick.png"), have)
