@@ -14,6 +14,7 @@ hard:
   tol: 0.25
   seeds: 1
   run_args: "--steady-window 50 --block-length 10 --t-max 400"
+  reference_args: "--n-blocks 5"   # the hard run at the soft θ (rule hard_soft_centre)
   runtime_min: 5
 
 continuum_window:
