@@ -448,9 +448,13 @@ def section_closures(particles: Sequence[Profile], out: str, closures, why: str)
 
 
 def section_diffusion(particles: Sequence[Profile], out: str, closures, why: str,
-                      window: tuple[float, float]) -> list[Section]:
-    s16 = Section("fig16_msd", "Fig. 16 — mean-square displacement in y by initial height")
-    s17 = Section("fig17_Dyy", "Fig. 17 — D_yy against Eq. 48")
+                      window: tuple[float, float], ids: tuple[str, str] = ("fig16_msd", "fig17_Dyy"),
+                      titles: tuple[str, str] = ("Fig. 16 — mean-square displacement in y by initial height",
+                                                 "Fig. 17 — D_yy against Eq. 48")) -> list[Section]:
+    """The MSD by height and D_yy against Eq. 48; `ids` name the two sections and their figure
+    files (Figs. 16-17 for the shallow runs, Fig. 22 for the thick layers)."""
+    s16 = Section(ids[0], titles[0])
+    s17 = Section(ids[1], titles[1])
     have = [p for p in particles if "t" in p.diffusion and "y" in p.diffusion]
     if not have:
         for s in (s16, s17):
@@ -484,7 +488,7 @@ def section_diffusion(particles: Sequence[Profile], out: str, closures, why: str
         ax.set_xlabel("lag t  [√(d/g)]")
         ax.set_ylabel("⟨Δy²⟩  [d²]")
         ax.legend(fontsize=6, ncol=2)
-        fname = f"fig16_msd_{i}.png"
+        fname = f"{ids[0]}_{i}.png"
         save(fig, os.path.join(out, fname), [p], f"fit window [{lo:.3g}, {hi:.3g}]")
         s16.image(fname, f"{p.label}: MSD in y against lag, grouped by height at the time origin (1 d bins; "
                   f"all frames are origins); dashed: linear fits on [{lo:.3g}, {hi:.3g}].{note} Run: {_names([p])}.")
@@ -515,7 +519,7 @@ def section_diffusion(particles: Sequence[Profile], out: str, closures, why: str
         ax.set_xlabel("D_yy  [d √(gd)]")
         ax.set_ylabel("y  [d]")
         ax.legend(fontsize=7)
-        fname = f"fig17_Dyy_{i}.png"
+        fname = f"{ids[1]}_{i}.png"
         save(fig, os.path.join(out, fname), [p], f"fit window [{lo:.3g}, {hi:.3g}]")
         s17.image(fname, f"{p.label}: D_yy = ½ slope of the MSD on [{lo:.3g}, {hi:.3g}] (error: scatter about "
                   f"the line only), against Eq. 48 with G of JR85 and the measured ν, T (1 d strips). "
@@ -920,6 +924,10 @@ def build_report(paths: Sequence[str], out_dir: str, msd_window: tuple[float, fl
         if thick_runs:
             from .report_thick import section_thick
             secs.append(section_thick(thick_runs, tmp, closures, why, verdicts))
+            secs += section_diffusion([p for p in thick_runs if p.groups], tmp, closures, why, msd_window,
+                                      ids=("fig22_msd_thick", "fig22_Dyy_thick"),
+                                      titles=("Fig. 22 — thick layers: mean-square displacement in y by height",
+                                              "Fig. 22 — thick layers: D_yy against Eq. 48"))
         accuracy_html = section_html(maps, tmp) if maps else ""
         extra = ""
         if boxes:

@@ -69,6 +69,10 @@ def test_report_section_from_a_profile_file(tmp_path):
     assert "fig18_22_thick" in ids
     page = (tmp_path / "rep" / "index.html").read_text()
     assert "density bump" in page.lower() and "strips with ν &gt; 0.5" in page
+    # Fig. 22: the thick layer's own D_yy, in sections and files apart from Figs. 16-17
+    assert "fig22_Dyy_thick" in ids and "fig17_Dyy" in ids
+    assert (tmp_path / "rep" / "fig22_Dyy_thick_0.png").is_file()
+    assert (tmp_path / "rep" / "fig17_Dyy_0.png").is_file()
     assert (tmp_path / "rep" / "fig18_22_thick.png").is_file()
     with pytest.raises(Exception, match="soft profile files"):
         build_report([str(run)], str(tmp_path / "rep2"), thick=[str(run)])
