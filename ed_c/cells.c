@@ -161,8 +161,9 @@ typedef long long vl __attribute__((vector_size(64)));
 #define vsel(m, a, b) ((vd)(((vl)(a) & (m)) | ((vl)(b) & ~(m))))
 static void pair_times(const double *PK, const double *pi, const int32_t *cand,
                        double *s0, double *s1, double *s2, int n,
-                       const double g[3], int grav, double *tt)
+                       const double g[3], int grav, double *tt, uint64_t *fin)
 {
+    if (fin) for (int w = 0; w < (n + 63) / 64; w++) fin[w] = 0;
     for (int m = n; m % 8; m++) s0[m] = s1[m] = s2[m] = 0.0;   /* defined tail lanes */
     const double ti = pi[6];
     const vd zero = {0}, one = zero + 1.0, inf = zero + ED_INF, tiv = zero + ti;
@@ -242,6 +243,16 @@ static void pair_times(const double *PK, const double *pi, const int32_t *cand,
         res = vsel(cc <= zero, tr, res);
         res = vsel(b < zero, res, inf);
         memcpy(tt + m0, &res, sizeof res);     /* whole blocks: tt has room up to n rounded up to 8 */
+        if (fin) {      /* which lanes (below n) have a time */
+            unsigned f = 0;
+#ifdef __AVX512F__
+            f = _mm512_cmp_pd_mask((__m512d)res, (__m512d)inf, _CMP_LT_OQ);
+#else
+            for (int l = 0; l < 8; l++) f |= (unsigned)(res[l] < ED_INF) << l;
+#endif
+            if (n - m0 < 8) f &= (1u << (n - m0)) - 1;
+            fin[m0 / 64] |= (uint64_t)f << (m0 % 64);
+        }
     }
 }
 
@@ -272,7 +283,7 @@ static inline __attribute__((always_inline)) void scan_cells_g(Sim *S, int i, co
                 const int k = cand[m], *wq = w[cq[m]], *mk = IMG + 3*k;
                 s0[m] = (wq[0] - mk[0]) * L0; s1[m] = (wq[1] - mk[1]) * L1; s2[m] = (wq[2] - mk[2]) * L2;
             }
-            pair_times(PK, pi, cand, s0, s1, s2, n, S->g, grav, tt);
+            pair_times(PK, pi, cand, s0, s1, s2, n, S->g, grav, tt, NULL);
             offer(S, i, cand, tt, n);
             n = 0;
         }
@@ -284,7 +295,7 @@ static inline __attribute__((always_inline)) void scan_cells_g(Sim *S, int i, co
         const int k = cand[m], *wq = w[cq[m]], *mk = IMG + 3*k;
         s0[m] = (wq[0] - mk[0]) * L0; s1[m] = (wq[1] - mk[1]) * L1; s2[m] = (wq[2] - mk[2]) * L2;
     }
-    pair_times(PK, pi, cand, s0, s1, s2, n, S->g, grav, tt);
+    pair_times(PK, pi, cand, s0, s1, s2, n, S->g, grav, tt, NULL);
     offer(S, i, cand, tt, n);
 }
 static void scan_cells(Sim *S, int i, const int32_t *cells, const int8_t *wraps, int ncell)
@@ -472,7 +483,8 @@ void scan_nl(Sim *S, int i, int fresh_only)
         nn++;
     }
     if (nn == 0 && fresh_only) return;
-    pair_times(S->pk, S->pk + 8*(size_t)i, cand, s0, s1, s2, nn, no_gravity, 0, tt);  /* box: no gravity */
+    uint64_t fin[(ED_NLMAX + 63) / 64];
+    pair_times(S->pk, S->pk + 8*(size_t)i, cand, s0, s1, s2, nn, no_gravity, 0, tt, fin);  /* box: no gravity */
     /* kept by i alone, not offered to the partners (EDMD's choice): the later-scanned sphere of
      * every unchanged pair holds its time, so the calendar's minimum is still the next event, and
      * the scan touches no other sphere's line */
@@ -486,7 +498,10 @@ void scan_nl(Sim *S, int i, int fresh_only)
     double bt[ED_KEV + 1];
     int32_t bp[ED_KEV + 1];
     for (int q = 0; q <= ED_KEV; q++) { bt[q] = ED_INF; bp[q] = -1; }
-    for (int m = 0; m < nn; m++) {
+    /* only the lanes with a time (about a third), from the kernel's bit masks */
+    for (int w = 0; w < (nn + 63) / 64; w++)
+    for (uint64_t f = fin[w]; f; f &= f - 1) {
+        int m = 64 * w + __builtin_ctzll(f);
         double t = tt[m];
         if (!(t < bt[ED_KEV])) continue;
         int q = ED_KEV;
