@@ -372,28 +372,36 @@ void base_scan(Sim *S, int i)
 
 /* ---------------- neighbour lists (box) ---------------- */
 static inline int32_t *nl_at(const Sim *S, int i) { return S->nl + (size_t)4 * ED_NLMAX * i; }
-static void nl_add(Sim *S, int i, int k, int n0, int n1, int n2)
+_Static_assert(ED_NLMAX <= 256, "list slots are kept in uint8_t");
+static inline uint8_t *nl_rev_at(const Sim *S, int i) { return S->nl_rev + (size_t)ED_NLMAX * i; }
+/* list the pair (i, k) in both lists, each entry with the other's slot (nl_rev) */
+static void nl_add2(Sim *S, int i, int k, int n0, int n1, int n2)
 {
-    int m = S->nl_n[i];
-    if (m == ED_NLMAX) {     /* impossible without overlaps (see ED_NLMAX) */
-        if (!S->fail[0]) snprintf(S->fail, sizeof S->fail, "neighbour list of particle %d overflows at t=%.9g (overlapping spheres)", i, S->t);
+    int mi = S->nl_n[i], mk = S->nl_n[k];
+    if (mi == ED_NLMAX || mk == ED_NLMAX) {     /* impossible without overlaps (see ED_NLMAX) */
+        if (!S->fail[0]) snprintf(S->fail, sizeof S->fail, "neighbour list of particle %d overflows at t=%.9g (overlapping spheres)", mi == ED_NLMAX ? i : k, S->t);
         return;
     }
-    int32_t *e = nl_at(S, i) + 4 * m;
+    int32_t *e = nl_at(S, i) + 4 * mi, *f = nl_at(S, k) + 4 * mk;
     e[0] = k; e[1] = n0; e[2] = n1; e[3] = n2;
-    S->nl_n[i] = m + 1;
+    f[0] = i; f[1] = -n0; f[2] = -n1; f[3] = -n2;
+    nl_rev_at(S, i)[mi] = (uint8_t)mk;
+    nl_rev_at(S, k)[mk] = (uint8_t)mi;
+    S->nl_n[i] = mi + 1; S->nl_n[k] = mk + 1;
 }
-static inline void nl_del(Sim *S, int k, int i)      /* remove i from k's list */
+/* remove the entry in slot r of k's list (its partner's own entry is dropped by the caller):
+ * the last entry moves into the slot, as a search-and-swap would, and its partner's reverse
+ * slot follows it, so no list is searched */
+static inline void nl_del_at(Sim *S, int k, int r)
 {
     int32_t *e = nl_at(S, k);
-    int m = S->nl_n[k];
-    for (int q = 0; q < m; q++)
-        if (e[4 * q] == i) {
-            m--;
-            for (int c = 0; c < 4; c++) e[4 * q + c] = e[4 * m + c];
-            S->nl_n[k] = m;
-            return;
-        }
+    uint8_t *rv = nl_rev_at(S, k);
+    int m = --S->nl_n[k];
+    if (r != m) {
+        for (int c = 0; c < 4; c++) e[4 * r + c] = e[4 * m + c];
+        rv[r] = rv[m];
+        nl_rev_at(S, e[4 * r])[rv[r]] = (uint8_t)r;
+    }
 }
 /* list i against the build positions in the 27 cells around i's cell (box: all 27 present, in
  * build_nbr's order), skipping cells entirely beyond the list range; also list i with them
@@ -423,8 +431,7 @@ void nl_scan(Sim *S, int i, int both)
             double d0 = e0 - ck[0], d1 = e1 - ck[1], d2 = e2 - ck[2];
             if (d0 * d0 + d1 * d1 + d2 * d2 < R2) {
                 int n0 = mi[0] - IMG[3*k] + w0, n1 = mi[1] - IMG[3*k+1] + w1, n2 = mi[2] - IMG[3*k+2] + w2;
-                nl_add(S, i, k, n0, n1, n2);
-                nl_add(S, k, i, -n0, -n1, -n2);
+                nl_add2(S, i, k, n0, n1, n2);
             }
         }
     }
@@ -434,7 +441,8 @@ void nl_move(Sim *S, int i)
 {
     const int32_t *e = nl_at(S, i);
     if (++S->nl_stamp == 0) { memset(S->nl_mark, 0, sizeof *S->nl_mark * (size_t)S->N); S->nl_stamp = 1; }
-    for (int q = 0; q < S->nl_n[i]; q++) { S->nl_mark[e[4 * q]] = S->nl_stamp; nl_del(S, e[4 * q], i); }
+    const uint8_t *rv = nl_rev_at(S, i);
+    for (int q = 0; q < S->nl_n[i]; q++) { S->nl_mark[e[4 * q]] = S->nl_stamp; nl_del_at(S, e[4 * q], rv[q]); }
     S->nl_n[i] = 0;
     double p[3];
     sim_pos(S, i, S->t, p);

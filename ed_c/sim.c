@@ -317,7 +317,7 @@ int sim_init(Sim *S, const Params *P, char *err, size_t errlen)
     memset(S->pk, 0, (size_t)64 * (N > 0 ? N : 1));
     S->cap = S->nl_on ? 0 : cell_capacity(S->w);
     ALLOC(S->cn, S->ncell); ALLOC(S->slot, N); ALLOC(S->cm, (size_t)S->cap * S->ncell);
-    if (S->nl_on) { ALLOC(S->xb, 3*N); ALLOC(S->nl, (size_t)4 * ED_NLMAX * N); ALLOC(S->nl_n, N); ALLOC(S->nl_mark, N); ALLOC(S->xc, 4*N); }
+    if (S->nl_on) { ALLOC(S->xb, 3*N); ALLOC(S->nl, (size_t)4 * ED_NLMAX * N); ALLOC(S->nl_n, N); ALLOC(S->nl_rev, (size_t)ED_NLMAX * N); ALLOC(S->nl_mark, N); ALLOC(S->xc, 4*N); }
     for (int i = 0; i < N; i++) S->tlast[i] = -ED_INF;
     for (size_t k = 0; k < (size_t)ED_RING * N; k++) { S->ring_p[k] = TC_RING_EMPTY; S->ring_t[k] = -ED_INF; }
     if (S->geo == GEO_CHUTE) {
@@ -399,7 +399,7 @@ void sim_free(Sim *S)
     free(S->x); free(S->v); free(S->t0); free(S->U); free(S->cell); free(S->head); free(S->nbr); free(S->nbw); free(S->img); free(S->next);
     free(S->prev); free(S->yoff); free(S->tcoll); free(S->tcross); free(S->hor); free(S->ev); free(S->ev_n);
     free(S->cnt); free(S->caxis); free(S->cdir); free(S->heap); free(S->key); free(S->hkey);
-    free(S->tlast); free(S->ring_p); free(S->ring_t); free(S->ring_h); free(S->xb); free(S->nl); free(S->nl_n); free(S->nl_mark); free(S->xc); free(S->pk);
+    free(S->tlast); free(S->ring_p); free(S->ring_t); free(S->ring_h); free(S->xb); free(S->nl); free(S->nl_n); free(S->nl_rev); free(S->nl_mark); free(S->xc); free(S->pk);
     free(S->cm); free(S->cn); free(S->slot);
     meas_free(&S->M);
     memset(S, 0, sizeof *S);

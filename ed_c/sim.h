@@ -55,6 +55,7 @@ typedef struct Sim {
     double *xc;                /* [4N]: xb - img * L (into the primary box), for the list scans */
     int32_t *nl;               /* [N][ED_NLMAX][4]: partner, image offsets (shift = n * L) */
     int32_t *nl_n;             /* [N] */
+    uint8_t *nl_rev;           /* [N][ED_NLMAX]: the slot of each entry's reverse in its partner's list */
     uint32_t *nl_mark, nl_stamp;   /* marks i's old neighbours while its list is rebuilt */
     /* events */
     /* per particle: its ED_KEV earliest known collisions, sorted (partner >= 0 flowing, < 0 base
