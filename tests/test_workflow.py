@@ -224,7 +224,7 @@ def test_slurm_profile_parses(tmp_path):
              + ["--profile", str(SLURM_PROFILE), "-n"], timeout=300)
     log = r.stdout + r.stderr
     assert r.returncode == 0, log[-5000:]
-    assert _job_stats(log).get("total") == 34, log[-3000:]
+    assert _job_stats(log).get("total") == 35, log[-3000:]
     # the per-k soft runtime estimates and the profile's per-rule resources are applied
     # k = 2e6, centre only: 1 round x 500 tau / 21 tau/min x 1.5 (soft_minutes in the Snakefile)
     # = 36 min; k = 2e5 with its edges: 2 rounds x 500 / 40 x 1.5 = 38 min
