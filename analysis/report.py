@@ -518,6 +518,11 @@ def section_diffusion(particles: Sequence[Profile], out: str, closures, why: str
             s17.note(f"{p.label}: Eq. 48 not drawn: {why or 'no coarse ν, T profile'}.")
         ax.set_xlabel("D_yy  [d √(gd)]")
         ax.set_ylabel("y  [d]")
+        # the axis on the measurement: Eq. 48 diverges in the dilute strips at the surface
+        if np.any(ok):
+            top = float(np.nanmax(dd.D[ok] + np.nan_to_num(dd.D_err[ok])))
+            if top > 0:
+                ax.set_xlim(0.0, 1.5 * top)
         ax.legend(fontsize=7)
         fname = f"{ids[1]}_{i}.png"
         save(fig, os.path.join(out, fname), [p], f"fit window [{lo:.3g}, {hi:.3g}]")
