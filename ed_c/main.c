@@ -48,7 +48,8 @@ static const char *HELP =
 "  --out FILE              output HDF5 file (required)\n"
 "  --overwrite             replace an existing --out\n"
 "  --resume                continue a killed run from FILE.ckpt (other options may be omitted;\n"
-"                          given ones must match the checkpoint)\n"
+"                          given ones must match the checkpoint); if a kill during a write left\n"
+"                          rows unreadable, the run starts again with the checkpoint's options\n"
 "  --geometry chute|box    chute (default): base of lx*lz fixed spheres, gravity; box: cubic\n"
 "                          periodic box, no gravity, no base (for verification)\n"
 "  --theta DEG             inclination after --t-start [14.5], 0 <= theta < 90\n"
@@ -509,6 +510,15 @@ int main(int argc, char **argv)
         memcpy(Pc.out, P.out, sizeof P.out);
         Pc.quiet = P.quiet; Pc.resume = 1; Pc.overwrite = 0;
         P = Pc;
+        /* a SIGKILL during a flush can damage rows the checkpoint counts on (the cut write reused
+         * a chunk's place); the run is deterministic, so it starts again from its beginning with
+         * the checkpoint's options and ends with the file an uninterrupted run writes */
+        if (access(P.out, F_OK) == 0 && !h5_readable(P.out, err, sizeof err)) {
+            fprintf(stderr, "edchute: %s; the run starts again from its beginning with the checkpoint's "
+                    "options (deterministic: the same file results)\n", err);
+            P.resume = 0; P.overwrite = 1;
+            if (P.until_steady) { P.t_avg_start = 0.0; P.t_end = P.n_blocks * P.block_length; }
+        }
     }
     validate(&P);
     if (!P.resume) {

@@ -252,6 +252,38 @@ def test_resume_after_kill(exe, tmp_path):
     assert r.returncode == 0 and "already complete" in r.stderr
 
 
+def test_resume_of_a_file_damaged_by_the_kill_starts_again(exe, tmp_path):
+    """A SIGKILL during a flush can leave the chunk index pointing at a place the cut write had
+    reused: the file opens but a chunk no longer inflates (seen in about 1 of 6 random kills).
+    Made here on purpose: a run stopped by SIGTERM at a checkpoint, then one compressed chunk
+    overwritten.  --resume must say so in one line, start the run again with the checkpoint's
+    options, and end with the uninterrupted run's file."""
+    args = ["--t-start", "10", "--t-avg-start", "15", "--t-end", "25", "--checkpoint-every", "2", "--quiet"]
+    full = tmp_path / "full.h5"
+    assert run(exe, ["--out", str(full)] + args).returncode == 0
+    part = tmp_path / "part.h5"
+    ck = Path(str(part) + ".ckpt")
+    p = subprocess.Popen([exe, "--out", str(part)] + args, stderr=subprocess.PIPE)
+    deadline = time.time() + 60
+    while not ck.exists() and time.time() < deadline and p.poll() is None:
+        time.sleep(0.02)
+    time.sleep(0.2)
+    p.send_signal(signal.SIGTERM)
+    p.wait()
+    assert p.returncode == 5, "the run ended before it could be stopped"
+    with h5py.File(part, "r") as f:
+        info = f["timeseries/t"].id.get_chunk_info(0)
+    with open(part, "r+b") as fh:                  # the chunk's bytes, as a cut write leaves them
+        fh.seek(info.byte_offset)
+        fh.write(b"\xff" * info.size)
+    r = run(exe, ["--out", str(part), "--resume", "--quiet"])
+    assert r.returncode == 0, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "cannot be read back" in lines[0] and "starts again" in lines[0], r.stderr
+    assert not ck.exists()
+    _same_files(full, part)
+
+
 def test_output_does_not_depend_on_vector_width(exe, tmp_path):
     """The batched pair-time kernel (ed_c/cells.c) runs 8 lanes in whatever vector registers
     -march gives; built portable (ARCH=, SSE2 only) the program must write the same file bit for
