@@ -14,7 +14,7 @@ hard:
   tol: 0.1
   seeds: 2
   run_args: ""
-  reference_args: "--n-blocks 20"
+  reference_args: "--n-blocks 20 --dt-sample 0.5"
   runtime_min: 60
 
 continuum_window:

@@ -16,7 +16,7 @@ hard:                     # python -m analysis window --model hard
   tol: 0.1
   seeds: 2
   run_args: ""            # extra edchute options, e.g. "--t-max 2000"
-  reference_args: "--n-blocks 20"  # the hard run at the soft runs' θ (report, stiffness map): 20 x 100
+  reference_args: "--n-blocks 20 --dt-sample 0.5"  # the hard run at the soft runs' θ (report, stiffness map): 20 x 100, sampled every 0.5 (its 20000 frames at 0.1 made the report's MSD, all frames as origins, the report's longest step)
   runtime_min: 60         # cluster estimate: ~22 runs of ~1 min, 2 at a time
 
 continuum_window:         # python -m analysis window --model continuum (Johnson-Jackson wall)
