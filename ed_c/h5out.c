@@ -469,38 +469,40 @@ static int h5_resumable(const Run *R)
     return ok;
 }
 
-/* 1 if every row of every series dataset can be read back (each compressed chunk inflates);
- * 0 if one cannot.  A kill during a flush can leave an index that still points at a chunk whose
- * place the cut write had already reused: the file opens, but that chunk no longer inflates. */
+/* 1 if every row of the dataset can be read back, 0 if a read fails (a chunk that no longer
+ * inflates), -1 if it is missing or not a series dataset.  A kill during a flush can leave an
+ * index that still points at a chunk whose place the cut write had already reused: the file
+ * opens, but that chunk no longer inflates. */
 static int ds_readable(hid_t loc, const char *name)
 {
     hsize_t cols = 0;
     int64_t rows = ds_rows(loc, name, &cols);
-    if (rows < 0) return 0;
+    if (rows < 0) return -1;
     if (rows == 0) return 1;
     double *buf = malloc((size_t)rows * (size_t)cols * sizeof(double));
-    if (!buf) return 0;
+    if (!buf) return -1;
     hid_t d = H5Dopen2(loc, name, H5P_DEFAULT);
     int ok = d >= 0 && H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf) >= 0;
     if (d >= 0) H5Dclose(d);
     free(buf);
-    return ok;
+    return ok ? 1 : 0;
 }
 
 int h5_readable(const char *path, char *err, size_t errlen)
 {
     h5_quiet();
     hid_t f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
-    if (f < 0) { snprintf(err, errlen, "%s cannot be opened", path); return 0; }
+    if (f < 0) { snprintf(err, errlen, "%s cannot be opened", path); return -1; }
     static const char *nm[8] = {"timeseries/t", "timeseries/ke_per_particle", "timeseries/T", "timeseries/collisions",
                                 "timeseries/tc_elastic", "timeseries/vx_mean", "diffusion/t", "diffusion/y"};
-    int ok = 1;
-    for (int c = 0; c < 8 && ok; c++) {
-        ok = ds_readable(f, nm[c]);
-        if (!ok) snprintf(err, errlen, "%s: /%s cannot be read back (a write cut by the kill)", path, nm[c]);
+    int r = 1;
+    for (int c = 0; c < 8 && r == 1; c++) {
+        r = ds_readable(f, nm[c]);
+        if (r == 0) snprintf(err, errlen, "%s: /%s cannot be read back (a write cut by the kill)", path, nm[c]);
+        if (r < 0) snprintf(err, errlen, "%s: no series dataset /%s", path, nm[c]);
     }
     H5Fclose(f);
-    return ok;
+    return r;
 }
 
 int h5_truncate(Run *R, char *err, size_t errlen)

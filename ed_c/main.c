@@ -512,8 +512,9 @@ int main(int argc, char **argv)
         P = Pc;
         /* a SIGKILL during a flush can damage rows the checkpoint counts on (the cut write reused
          * a chunk's place); the run is deterministic, so it starts again from its beginning with
-         * the checkpoint's options and ends with the file an uninterrupted run writes */
-        if (access(P.out, F_OK) == 0 && !h5_readable(P.out, err, sizeof err)) {
+         * the checkpoint's options and ends with the file an uninterrupted run writes.  A file
+         * that is not a run file at all (missing datasets, unreadable) is refused below, as before */
+        if (access(P.out, F_OK) == 0 && h5_readable(P.out, err, sizeof err) == 0) {
             fprintf(stderr, "edchute: %s; the run starts again from its beginning with the checkpoint's "
                     "options (deterministic: the same file results)\n", err);
             P.resume = 0; P.overwrite = 1;

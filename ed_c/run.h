@@ -50,7 +50,8 @@ void protocol_text(const Run *R, char *out, size_t n);
 int h5_create(Run *R, char *err, size_t errlen);
 int h5_flush(Run *R, char *err, size_t errlen);
 int h5_truncate(Run *R, char *err, size_t errlen);
-/* 1 if every row of the run file's series can be read back; else 0 and why in err */
+/* 1 if every row of the run file's series can be read back; 0 if it has them all but one
+ * cannot be read (damaged by a cut write), -1 if it is not such a file; why in err */
 int h5_readable(const char *path, char *err, size_t errlen);
 int h5_is_complete(const char *path);
 int h5_stopped_early(const char *path, char *why, size_t n);
