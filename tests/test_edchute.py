@@ -223,21 +223,30 @@ def _same_files(a, b, skip=("wall_seconds",)):
             assert np.array_equal(x, y, equal_nan=True), n
 
 
-def test_resume_after_kill(exe, tmp_path):
-    args = ["--t-start", "10", "--t-avg-start", "15", "--t-end", "25", "--checkpoint-every", "2", "--quiet"]
+RESUME_ARGS = ["--t-start", "10", "--t-avg-start", "15", "--t-end", "25", "--checkpoint-every", "2", "--quiet"]
+
+
+def _full_and_interrupted(exe, tmp_path, sig, wait: float):
+    """The uninterrupted run, and the same run sent `sig` `wait` s after its first checkpoint;
+    returns (full, part, checkpoint path, the interrupted run's exit status)."""
     full = tmp_path / "full.h5"
-    r = run(exe, ["--out", str(full)] + args)
+    r = run(exe, ["--out", str(full)] + RESUME_ARGS)
     assert r.returncode == 0, r.stderr
     part = tmp_path / "part.h5"
     ck = Path(str(part) + ".ckpt")
-    p = subprocess.Popen([exe, "--out", str(part)] + args, stderr=subprocess.PIPE)
+    p = subprocess.Popen([exe, "--out", str(part)] + RESUME_ARGS, stderr=subprocess.PIPE)
     deadline = time.time() + 60
     while not ck.exists() and time.time() < deadline and p.poll() is None:
         time.sleep(0.02)
-    time.sleep(0.3)
-    p.send_signal(signal.SIGKILL)
+    time.sleep(wait)
+    p.send_signal(sig)
     p.wait()
-    assert p.returncode == -signal.SIGKILL, "the run ended before it could be killed"
+    return full, part, ck, p.returncode
+
+
+def test_resume_after_kill(exe, tmp_path):
+    full, part, ck, rc = _full_and_interrupted(exe, tmp_path, signal.SIGKILL, 0.3)
+    assert rc == -signal.SIGKILL, "the run ended before it could be killed"
     with h5py.File(part, "r") as f:                          # a killed run leaves a readable file
         assert not bool(f.attrs["complete"])
         assert f["timeseries/t"].shape[0] >= 3
@@ -258,19 +267,8 @@ def test_resume_of_a_file_damaged_by_the_kill_starts_again(exe, tmp_path):
     Made here on purpose: a run stopped by SIGTERM at a checkpoint, then one compressed chunk
     overwritten.  --resume must say so in one line, start the run again with the checkpoint's
     options, and end with the uninterrupted run's file."""
-    args = ["--t-start", "10", "--t-avg-start", "15", "--t-end", "25", "--checkpoint-every", "2", "--quiet"]
-    full = tmp_path / "full.h5"
-    assert run(exe, ["--out", str(full)] + args).returncode == 0
-    part = tmp_path / "part.h5"
-    ck = Path(str(part) + ".ckpt")
-    p = subprocess.Popen([exe, "--out", str(part)] + args, stderr=subprocess.PIPE)
-    deadline = time.time() + 60
-    while not ck.exists() and time.time() < deadline and p.poll() is None:
-        time.sleep(0.02)
-    time.sleep(0.2)
-    p.send_signal(signal.SIGTERM)
-    p.wait()
-    assert p.returncode == 5, "the run ended before it could be stopped"
+    full, part, ck, rc = _full_and_interrupted(exe, tmp_path, signal.SIGTERM, 0.2)
+    assert rc == 5, "the run ended before it could be stopped"
     with h5py.File(part, "r") as f:
         info = f["timeseries/t"].id.get_chunk_info(0)
     with open(part, "r+b") as fh:                  # the chunk's bytes, as a cut write leaves them
