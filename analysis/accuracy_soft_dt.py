@@ -28,6 +28,11 @@ def command(init: str, theta: float, k: float, div: float, t0: float, t1: float,
             "--init", init, "--t-avg-start", repr(t0), "--t-end", repr(t1), "--n-blocks", "5", *extra, "--out", out]
 
 
+def resume_command(out: str) -> list[str]:
+    """A run killed after a checkpoint goes on from it (the divisor-140 runs are hours long)."""
+    return ["yade", "-n", "-x", str(CHUTE), "--out", out, "--resume"]
+
+
 def build(runs: str, init: str, theta: float, k: float, divisors: Sequence[float], t0: float,
           t1: float, extra: Sequence[str] = ()) -> dict[float, Profile]:
     """Run the cheap divisors first: an interrupted map has its fast points."""
@@ -35,7 +40,8 @@ def build(runs: str, init: str, theta: float, k: float, divisors: Sequence[float
     ps = {}
     for div in sorted(divisors):
         run = run_path(runs, k, div)
-        run_once(command(init, theta, k, div, t0, t1, run, extra), run, log=run + ".log")
+        run_once(command(init, theta, k, div, t0, t1, run, extra), run, log=run + ".log",
+                 resume=resume_command(run))
         prof = load(soft_profile(run, run[:-3] + "_prof.h5"))
         for key, v in run_attrs(run).items():       # the cost and the divisor live in the run file
             prof.attrs.setdefault(key, v)

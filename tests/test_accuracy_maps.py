@@ -2,6 +2,9 @@
 the bulk error against a reference with its statistical error, and the map file."""
 import json
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -83,3 +86,34 @@ def test_a_foreign_json_is_not_a_map_file(tmp_path):
 
 def test_bulk_error_resolved_rule():
     assert BulkError(3.0, 4.0, 1.0).resolved and not BulkError(1.5, 2.0, 1.0).resolved
+
+
+def _writer(path, complete=True):
+    """A command that writes a run file `finished` accepts (complete or not)."""
+    code = ("import h5py, sys; f = h5py.File(sys.argv[1], 'w'); "
+            f"f.attrs['complete'] = {complete}; f.attrs['stop_reason'] = ''; f.close()")
+    return [sys.executable, "-c", code, str(path)]
+
+
+def test_run_once_resumes_a_killed_run_from_its_checkpoint(tmp_path):
+    from analysis.accuracy_maps import run_once
+    out = tmp_path / "run.h5"
+    fail = [sys.executable, "-c", "import sys; sys.exit(7)"]
+    _ = subprocess.run(_writer(out, complete=False), check=True)   # killed: incomplete ...
+    (tmp_path / "run.h5.ckpt.yade.gz").write_text("x")                # ... with a checkpoint
+    run_once(fail, str(out), resume=_writer(out), log=str(tmp_path / "log"))  # the fresh command is not run
+    assert (tmp_path / "run.h5.ckpt.yade.gz").exists()              # removing it is the resume's job
+    with pytest.raises(AnalysisError):                              # without a resume command: started again
+        os.remove(out)
+        _ = subprocess.run(_writer(out, complete=False), check=True)
+        run_once(fail, str(out), log=str(tmp_path / "log"))
+    assert not (tmp_path / "run.h5.ckpt.yade.gz").exists() and not out.exists()   # stale files went first
+
+
+def test_run_once_keeps_a_finished_run(tmp_path):
+    from analysis.accuracy_maps import run_once
+    out = tmp_path / "run.h5"
+    subprocess.run(_writer(out), check=True)
+    before = out.stat().st_mtime_ns
+    run_once([sys.executable, "-c", "import sys; sys.exit(7)"], str(out), resume=_writer(out))
+    assert out.stat().st_mtime_ns == before

@@ -27,6 +27,7 @@ def n_frames(path):
 def read(path):
     with h5py.File(path, "r") as f:
         return {"complete": bool(f.attrs["complete"]), "resumes": int(f.attrs["n_resumes"]),
+                "wall": float(f.attrs["wall_seconds"]),
                 "t": f["snapshots/t"][()], "ts": f["timeseries/t"][()],
                 "pos": f["snapshots/pos"][()], "off": f["contacts/frame_offset"][()]}
 
@@ -52,6 +53,7 @@ def test_resume_after_kill_gives_the_same_frames(tmp_path, run_file_deleted):
     p.wait()
     killed = read(cut_path)  # readable after the kill
     assert not killed["complete"] and 10 <= len(killed["t"]) < len(ref["t"])
+    assert killed["wall"] > 0   # each checkpoint records the wall time so far
     assert os.path.exists(str(cut_path) + ".ckpt.h5")     # the copy kept by the checkpoint
     if run_file_deleted:
         os.remove(cut_path)
@@ -60,6 +62,7 @@ def test_resume_after_kill_gives_the_same_frames(tmp_path, run_file_deleted):
     assert r.returncode == 0, r.stderr
     res = read(cut_path)
     assert res["complete"] and res["resumes"] == 1
+    assert res["wall"] > killed["wall"]   # the session before the kill still counts
     assert len(res["t"]) == len(ref["t"]) and np.array_equal(res["t"], ref["t"])
     assert np.array_equal(res["ts"], ref["ts"])
     # single-threaded YADE is deterministic, and the checkpoint restores the exact state

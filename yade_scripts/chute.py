@@ -361,13 +361,22 @@ class Chute:
         sys.stderr.flush()
 
     # ---- checkpoint / resume ----
+    def wall_so_far(self) -> dict:
+        """wall_seconds and export_seconds up to now, over every resume: written with each
+        checkpoint, so that a run killed and resumed still counts its earlier sessions (up to its
+        last checkpoint; the redone stretch after it is counted again, as it was paid twice)."""
+        if not hasattr(self, "_wall0"):
+            return {}
+        return {"wall_seconds": self._prev_wall + time.time() - self._wall0,
+                "export_seconds": self._prev_export + self.export_seconds}
+
     def checkpoint(self) -> None:
         """O.save at the start of an iteration, with the run-file row counts and the protocol
         state it corresponds to; written under a temporary name and renamed so a kill never
         leaves half a checkpoint.  /final_state and the attributes are flushed and the run
         file's copy is taken first: if the kill falls between the two, the copy has at least
         the rows the previous checkpoint refers to."""
-        self.flush()
+        self.flush(**self.wall_so_far())
         run_file.save_copy(self.out)
         c = run_file.counts(self.out)
         for k, v in c.items():
@@ -437,10 +446,11 @@ class Chute:
     # ---- main loop ----
     def run(self) -> int:
         O = self.O
-        wall0 = time.time()
+        self._wall0 = wall0 = time.time()
         self._last_wall, self._last_iter = wall0, O.iter
-        prev_wall = float(run_file.read_attrs(self.out).get("wall_seconds", 0.0))
-        prev_export = float(run_file.read_attrs(self.out).get("export_seconds", 0.0))
+        a = run_file.read_attrs(self.out)
+        self._prev_wall = prev_wall = float(a.get("wall_seconds", 0.0))
+        self._prev_export = prev_export = float(a.get("export_seconds", 0.0))
         while True:
             while O.iter < self.n_total and self.failure is None:
                 stop = min(self.n_total, (O.iter // self.ckpt_period + 1) * self.ckpt_period)
