@@ -465,7 +465,9 @@ def section_diffusion(particles: Sequence[Profile], out: str, closures, why: str
         t, yy = p.diffusion["t"], p.diffusion["y"]
         try:
             y_top = float((p.coarse or p.fine).attrs.get("y_top", np.nanmax(yy)))
-            m = msd_by_height(t, yy, 1.0, y_top)
+            # lags to twice the fit window's end: enough to see the linear regime, and the cost is
+            # frames x lags (all lags up to half the record made a 20 000-frame run take > 10 min)
+            m = msd_by_height(t, yy, 1.0, y_top, max_lag=min(2.0 * window[1], 0.5 * float(t[-1] - t[0])))
         except ValueError as exc:
             s16.note(f"{p.label}: {exc}")
             continue
@@ -491,7 +493,7 @@ def section_diffusion(particles: Sequence[Profile], out: str, closures, why: str
         fname = f"{ids[0]}_{i}.png"
         save(fig, os.path.join(out, fname), [p], f"fit window [{lo:.3g}, {hi:.3g}]")
         s16.image(fname, f"{p.label}: MSD in y against lag, grouped by height at the time origin (1 d bins; "
-                  f"all frames are origins); dashed: linear fits on [{lo:.3g}, {hi:.3g}].{note} Run: {_names([p])}.")
+                  f"all frames are origins, lags up to {m.lag[-1]:.3g}); dashed: linear fits on [{lo:.3g}, {hi:.3g}].{note} Run: {_names([p])}.")
         fig, (ax,) = new_figure(1, 4.5, 5.0)
         ok = np.isfinite(dd.D) & (m.samples >= 10)
         ax.errorbar(dd.D[ok], dd.y[ok], xerr=np.nan_to_num(dd.D_err[ok]), fmt="o", mfc="none", label="simulation")

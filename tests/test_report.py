@@ -325,3 +325,24 @@ def test_two_basins_figure(fixtures, tmp_path):
     other = series_file(tmp_path / "other.h5", flat(5.0), theta_deg=15.0)
     with pytest.raises(AnalysisError, match="same θ"):
         build_report([str(fixtures[0])], str(tmp_path / "rep2"), (0.2, 1.0), basins=[str(dense), str(other)])
+
+
+def test_msd_lags_stop_at_twice_the_fit_window(tmp_path):
+    """A long record (4000 frames): the MSD is computed to lag 2 x the window's end only (its
+    cost is frames x lags); a random walk with D = 0.05 gives its D_yy figure."""
+    from analysis.report import section_diffusion
+    from contract.profile_file import Profile, ProfileGroup
+    rng = np.random.default_rng(3)
+    dt, nf, n, D = 0.1, 4000, 400, 0.05
+    y0 = rng.uniform(1.0, 7.0, n)
+    y = y0 + np.cumsum(rng.normal(0.0, np.sqrt(2 * D * dt), (nf, n)), axis=0)
+    y = np.vstack([y0, y[:-1]])
+    coarse = ProfileGroup(attrs={"kind": "coarse", "y_top": 8.0}, data={"y": np.arange(8) + 0.5})
+    p = Profile(path=str(tmp_path / "walk.h5"), attrs={"model": "hard", "e": 0.9},
+                groups={"coarse": coarse}, diffusion={"t": np.arange(nf) * dt, "y": y})
+    s16, s17 = section_diffusion([p], str(tmp_path), None, "test", (1.0, 5.0))
+    html = s16.html()
+    m = re.search(r"lags up to ([0-9.]+)", html)
+    assert float(m.group(1)) == pytest.approx(10.0)
+    assert (tmp_path / "fig16_msd_0.png").read_bytes()[:8] == PNG
+    assert (tmp_path / "fig17_Dyy_0.png").read_bytes()[:8] == PNG
