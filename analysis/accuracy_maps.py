@@ -69,21 +69,18 @@ def bulk_errors(a: Profile, ref: Profile, quantities: Sequence[str] = QUANTITIES
 
 
 def run_once(cmd: Sequence[str], out: str, ok_codes: Sequence[int] = (0, 3), log: str | None = None,
-             resume: Sequence[str] | None = None) -> str:
-    """Run `cmd` (which writes `out`) unless `out` is already finished. With `resume` (a
-    chute.py --resume command line), a run killed after a checkpoint (out + ".ckpt.yade.gz")
-    goes on from it; otherwise a half-written file is replaced. Returns out."""
+             continues: bool = False) -> str:
+    """Run `cmd` (which writes `out`) unless `out` is already finished. A half-written file is
+    replaced, unless `continues`: the command then decides itself (chute.py --continue goes on
+    from the checkpoint of a killed run with the same options). Returns out."""
     if finished(out):
         return out
-    if resume is not None and os.path.exists(out + ".ckpt.yade.gz"):
-        print(f"accuracy: resuming {os.path.basename(out)} from its checkpoint", file=sys.stderr, flush=True)
-        cmd = resume
-    else:
+    if not continues:
         for stale in (out, out + ".ckpt", out + ".ckpt.yade.gz", out + ".ckpt.h5"):
             if os.path.exists(stale):
                 os.remove(stale)
-        print(f"accuracy: running {os.path.basename(out)}", file=sys.stderr, flush=True)
-    with open(log or os.devnull, "a" if cmd is resume else "w") as lf:
+    print(f"accuracy: running {os.path.basename(out)}", file=sys.stderr, flush=True)
+    with open(log or os.devnull, "a" if continues else "w") as lf:
         r = subprocess.run(list(cmd), stdout=lf, stderr=subprocess.STDOUT, cwd=str(ROOT))
     if r.returncode not in ok_codes:
         tail = Path(log).read_text()[-1500:] if log else ""

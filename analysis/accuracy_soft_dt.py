@@ -25,12 +25,7 @@ def run_path(runs: str, k: float, div: float) -> str:
 def command(init: str, theta: float, k: float, div: float, t0: float, t1: float, out: str,
             extra: Sequence[str] = ()) -> list[str]:
     return ["yade", "-n", "-x", str(CHUTE), "--theta", repr(theta), "--k", repr(k), "--dt-divisor", repr(div),
-            "--init", init, "--t-avg-start", repr(t0), "--t-end", repr(t1), "--n-blocks", "5", *extra, "--out", out]
-
-
-def resume_command(out: str) -> list[str]:
-    """A run killed after a checkpoint goes on from it (the divisor-140 runs are hours long)."""
-    return ["yade", "-n", "-x", str(CHUTE), "--out", out, "--resume"]
+            "--init", init, "--t-avg-start", repr(t0), "--t-end", repr(t1), "--n-blocks", "5", *extra, "--continue", "--out", out]
 
 
 def build(runs: str, init: str, theta: float, k: float, divisors: Sequence[float], t0: float,
@@ -40,8 +35,7 @@ def build(runs: str, init: str, theta: float, k: float, divisors: Sequence[float
     ps = {}
     for div in sorted(divisors):
         run = run_path(runs, k, div)
-        run_once(command(init, theta, k, div, t0, t1, run, extra), run, log=run + ".log",
-                 resume=resume_command(run))
+        run_once(command(init, theta, k, div, t0, t1, run, extra), run, log=run + ".log", continues=True)
         prof = load(soft_profile(run, run[:-3] + "_prof.h5"))
         for key, v in run_attrs(run).items():       # the cost and the divisor live in the run file
             prof.attrs.setdefault(key, v)

@@ -99,13 +99,10 @@ class SoftRunner:
     def __call__(self, theta: float, seed: int) -> Point:
         out = self.path(theta, seed)
         if not finished(out):
-            resume = os.path.exists(out) and os.path.exists(out + ".ckpt.yade.gz")
+            # --continue: a killed run with the same options goes on from its checkpoint
             cmd = ["yade", "-n", "-x", str(CHUTE), "--theta", repr(theta), "--k", repr(self.k),
-                   "--seed", str(seed), "--init", self.source(theta), "--until-steady", "--out", out] + self.extra
-            if resume:
-                cmd = ["yade", "-n", "-x", str(CHUTE), "--out", out, "--resume"]
-            elif os.path.exists(out):
-                cmd.append("--overwrite")
+                   "--seed", str(seed), "--init", self.source(theta), "--until-steady", "--out", out] \
+                + self.extra + ["--continue"]
             r = subprocess.run(cmd, capture_output=True, text=True)
             if r.returncode not in (0, 3):
                 raise RuntimeError(f"chute.py failed at theta={theta} k={self.k}: {r.stderr.strip()[-2000:]}")

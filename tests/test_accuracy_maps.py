@@ -95,19 +95,18 @@ def _writer(path, complete=True):
     return [sys.executable, "-c", code, str(path)]
 
 
-def test_run_once_resumes_a_killed_run_from_its_checkpoint(tmp_path):
+def test_run_once_leaves_a_killed_run_to_a_continuing_command(tmp_path):
     from analysis.accuracy_maps import run_once
-    out = tmp_path / "run.h5"
-    fail = [sys.executable, "-c", "import sys; sys.exit(7)"]
-    _ = subprocess.run(_writer(out, complete=False), check=True)   # killed: incomplete ...
-    (tmp_path / "run.h5.ckpt.yade.gz").write_text("x")                # ... with a checkpoint
-    run_once(fail, str(out), resume=_writer(out), log=str(tmp_path / "log"))  # the fresh command is not run
-    assert (tmp_path / "run.h5.ckpt.yade.gz").exists()              # removing it is the resume's job
-    with pytest.raises(AnalysisError):                              # without a resume command: started again
-        os.remove(out)
-        _ = subprocess.run(_writer(out, complete=False), check=True)
-        run_once(fail, str(out), log=str(tmp_path / "log"))
-    assert not (tmp_path / "run.h5.ckpt.yade.gz").exists() and not out.exists()   # stale files went first
+    out, ck = tmp_path / "run.h5", tmp_path / "run.h5.ckpt.yade.gz"
+    keeps = [sys.executable, "-c", "import os, sys; assert os.path.exists(sys.argv[1] + '.ckpt.yade.gz'); "
+             "import h5py; h5py.File(sys.argv[1], 'a').attrs['complete'] = True", str(out)]
+    subprocess.run(_writer(out, complete=False), check=True)   # killed: incomplete, with a checkpoint
+    ck.write_text("x")
+    run_once(keeps, str(out), continues=True, log=str(tmp_path / "log"))
+    subprocess.run(_writer(out, complete=False), check=True)
+    with pytest.raises(AnalysisError):   # otherwise it is started afresh: the stale files go first
+        run_once(keeps, str(out), log=str(tmp_path / "log"))
+    assert not ck.exists()
 
 
 def test_run_once_keeps_a_finished_run(tmp_path):
@@ -115,5 +114,5 @@ def test_run_once_keeps_a_finished_run(tmp_path):
     out = tmp_path / "run.h5"
     subprocess.run(_writer(out), check=True)
     before = out.stat().st_mtime_ns
-    run_once([sys.executable, "-c", "import sys; sys.exit(7)"], str(out), resume=_writer(out))
+    run_once([sys.executable, "-c", "import sys; sys.exit(7)"], str(out))
     assert out.stat().st_mtime_ns == before

@@ -157,3 +157,58 @@ def test_until_steady_resume_after_kills_gives_the_same_file(tmp_path):
         for name in ("i", "j", "base", "branch", "force", "overlap", "vn", "meff"):
             a_, b_ = (d["contacts/" + name][s][o] for d, o in zip((res, ref), ordered))
             assert np.array_equal(a_, b_), (f, name)
+
+
+def test_continue_resumes_the_same_run_and_restarts_a_changed_one(tmp_path):
+    """--continue (for workflow steps): a killed run with the same options goes on from its
+    checkpoint; one whose options changed is started again; a finished one is left alone."""
+    ref_path, cut_path = tmp_path / "ref.h5", tmp_path / "cut.h5"
+    r = run_yade(CHUTE, [*ARGS, "--continue", "--out", str(ref_path)], timeout=180)   # nothing there yet
+    assert r.returncode == 0, r.stderr
+    assert "no run to continue" in " ".join(script_stderr_lines(r.stderr))
+    ref = read(ref_path)
+    before = os.stat(ref_path).st_mtime_ns
+    r = run_yade(CHUTE, [*ARGS, "--continue", "--out", str(ref_path)], timeout=60)
+    assert r.returncode == 0 and "nothing to do" in " ".join(script_stderr_lines(r.stderr))
+    assert os.stat(ref_path).st_mtime_ns == before
+
+    yade = ["yade", "-j1", "-n", "-x", str(CHUTE)]
+    kill_when([*yade, *ARGS, "--continue", "--out", str(cut_path)], cut_path, "snapshots/t", 10)
+    r = run_yade(CHUTE, [*ARGS, "--continue", "--out", str(cut_path)], timeout=180)
+    assert r.returncode == 0, r.stderr
+    assert "resuming from its checkpoint" in " ".join(script_stderr_lines(r.stderr))
+    res = read(cut_path)
+    assert res["complete"] and res["resumes"] == 1 and np.array_equal(res["t"], ref["t"])
+
+    changed = [*ARGS[:ARGS.index("--k")], "--k", "3e5", *ARGS[ARGS.index("--k") + 2:]]
+    os.remove(cut_path)
+    kill_when([*yade, *ARGS, "--continue", "--out", str(cut_path)], cut_path, "snapshots/t", 10)
+    r = run_yade(CHUTE, [*changed, "--continue", "--out", str(cut_path)], timeout=180)
+    assert r.returncode == 0, r.stderr
+    line = " ".join(script_stderr_lines(r.stderr))
+    assert "options changed" in line and "--k 200000.0 -> 300000.0" in line
+    with h5py.File(cut_path, "r") as f:
+        assert f.attrs["k"] == 3e5 and int(f.attrs["n_resumes"]) == 0 and bool(f.attrs["complete"])
+    assert not os.path.exists(str(cut_path) + ".ckpt.yade.gz")
+
+
+def test_continue_excludes_resume_and_overwrite(tmp_path):
+    for other in ("--resume", "--overwrite"):
+        r = run_yade(CHUTE, [*ARGS, "--continue", other, "--out", str(tmp_path / "x.h5")], timeout=60)
+        assert r.returncode == 2 and "--continue excludes" in " ".join(script_stderr_lines(r.stderr))
+
+
+def test_continue_restarts_when_the_init_file_was_remade(tmp_path):
+    """The same --init name with another state (a workflow reran the step that makes it)."""
+    src, out = tmp_path / "src.h5", tmp_path / "run.h5"
+    warm = ARGS[:ARGS.index("--t-start")] + ARGS[ARGS.index("--t-start") + 2:]   # --init has no spin-up
+    assert run_yade(CHUTE, [*ARGS, "--out", str(src)], timeout=180).returncode == 0
+    yade = ["yade", "-j1", "-n", "-x", str(CHUTE)]
+    kill_when([*yade, *warm, "--init", str(src), "--continue", "--out", str(out)], out, "snapshots/t", 10)
+    with h5py.File(src, "a") as f:    # the source remade: another final state
+        f["final_state/vel"][0, 0] += 0.01
+    r = run_yade(CHUTE, [*warm, "--init", str(src), "--continue", "--out", str(out)], timeout=180)
+    assert r.returncode == 0, r.stderr
+    assert "has another state" in " ".join(script_stderr_lines(r.stderr))
+    with h5py.File(out, "r") as f:
+        assert int(f.attrs["n_resumes"]) == 0 and bool(f.attrs["complete"])

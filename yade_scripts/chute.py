@@ -26,6 +26,7 @@ for _p in (REPO, HERE):  # the shared contract/ package, then this directory fir
     if _p not in sys.path:
         sys.path.insert(0, _p)
 
+import hashlib  # noqa: E402
 import math  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -187,6 +188,7 @@ class Chute:
             "stop_reason": "", "wall_seconds": 0.0, "export_seconds": 0.0, "n_resumes": 0,
             "init_model": s.model if s else "", "init_t": self.init_t,
             "init_protocol": s.protocol if s else "", "init_max_shift": 0.0,
+            "init_digest": state_digest(s) if s else "",
         })
         a.update(self.dynamic_attrs())
         return a
@@ -513,6 +515,68 @@ def options_from_file(ns):
     return ns
 
 
+def state_digest(s) -> str:
+    """SHA-256 of a state's positions and velocities: --continue tells a rerun --init file
+    (same name, new contents) from the one a run started from."""
+    h = hashlib.sha256()
+    for arr in (s.pos, s.vel):
+        h.update(np.ascontiguousarray(arr, dtype="<f8").tobytes())
+    return h.hexdigest()
+
+
+def _same_value(a, b) -> bool:
+    if isinstance(a, float) or isinstance(b, float):
+        try:
+            a, b = float(a), float(b)
+        except (TypeError, ValueError):
+            return False
+        return (math.isnan(a) and math.isnan(b)) or math.isclose(a, b, rel_tol=1e-12, abs_tol=0.0)
+    return a == b
+
+
+def continue_choice(ns) -> tuple[str, str]:
+    """--continue: "resume" (a checkpoint of a run with these options), "complete" (--out is
+    that run, finished or stopped by a check) or "start" (none, or options changed), and why.
+    The options compared are those the run file records (ATTR_OF_OPTION); under --until-steady
+    the window is protocol state, not an option."""
+    ck, copy = checkpoint_path(ns.out), run_file.copy_path(ns.out)
+    src = copy if os.path.isfile(ck) and os.path.isfile(copy) else ns.out
+    if not os.path.isfile(src):
+        return "start", "no run to continue"
+    try:
+        attrs = run_file.read_attrs(src)
+    except OSError as ex:
+        return "start", f"{src} is unreadable ({_one_line(ex)})"
+    if attrs.get("model") != "soft" or version_problem(attrs, src):
+        return "start", f"{src} is not a soft run file of this version"
+    changed = []
+    for opt, attr in ATTR_OF_OPTION.items():
+        if ns.until_steady and opt in ("t_avg_start", "t_end"):
+            continue
+        mine = getattr(ns, opt)
+        try:
+            theirs = type(mine)(attrs[attr])
+        except (KeyError, TypeError, ValueError):
+            theirs = attrs.get(attr)
+        if not _same_value(mine, theirs):
+            changed.append(f"--{opt.replace('_', '-')} {theirs!r} -> {mine!r}")
+    digest = str(attrs.get("init_digest", ""))
+    if ns.init and digest and not changed:   # (files from before init_digest: the name alone)
+        try:
+            if state_digest(cstate.read_state(ns.init, "final_state")) != digest:
+                changed.append(f"--init {ns.init} has another state than the run started from")
+        except (OSError, KeyError, TypeError, ValueError, cstate.StateError):
+            pass   # read_init reports a bad --init with its own message
+    if changed:
+        return "start", "options changed since that run started (" + ", ".join(changed[:4]) + \
+            (", ..." if len(changed) > 4 else "") + ")"
+    if bool(attrs.get("complete", False)) or str(attrs.get("stop_reason", "")).strip():
+        return "complete", "same options, the run is finished"
+    if os.path.isfile(ck):
+        return "resume", "same options, resuming from its checkpoint"
+    return "start", "same options, but no checkpoint to resume from"
+
+
 def _one_line(ex: BaseException) -> str:
     return " ".join(str(ex).split()) or type(ex).__name__
 
@@ -566,6 +630,21 @@ def prepare(argv):
         ns = run_options.parse(argv)
     except run_options.OptionError as ex:
         run_options.fail(str(ex))
+    if ns.continue_run:
+        what, why = continue_choice(ns)
+        sys.stderr.write(f"{run_options.PROG}: --continue: {why}"
+                         + (": starting the run\n" if what == "start" else "\n"))
+        if what == "start":
+            for stale in (checkpoint_path(ns.out), run_file.copy_path(ns.out)):
+                if os.path.isfile(stale):
+                    os.remove(stale)
+            ns.overwrite = True
+        else:
+            ns.resume = True
+            ns.init = ""   # the run file records how its run started
+            ns = options_from_file(ns)
+            ns.complete_already = ns.complete_already or what == "complete"   # also a run a check stopped
+            return ns, None
     if ns.resume:
         return options_from_file(ns), None
     if not ns.init:
@@ -594,7 +673,8 @@ def main(argv) -> int:
     ns, init_state = prepare(argv_with_table(argv))
     if ns.resume:
         if ns.complete_already:
-            sys.stderr.write(f"{run_options.PROG}: {ns.out} is already complete; nothing to resume\n")
+            sys.stderr.write(f"{run_options.PROG}: {ns.out} is already complete; nothing to resume\n"
+                             if not ns.continue_run else f"{run_options.PROG}: {ns.out} is finished; nothing to do\n")
             return 0
         ch = Chute(O, ns, ns.out)
         ch.resume()

@@ -37,7 +37,7 @@ DEFAULT_T_AVG_START = 100.0
 DEFAULT_T_END = 600.0
 DEFAULT_T_MAX = 3000.0
 DEFAULT_BLOCK_LENGTH = 100.0
-FLAG_OPTIONS = ("overwrite", "resume", "until_steady")
+FLAG_OPTIONS = ("overwrite", "resume", "continue_run", "until_steady")
 # beyond this the lattice alone takes gigabytes and a run never ends (the paper's chute: 972)
 MAX_FLOWING_SPHERES = 10**6
 
@@ -51,7 +51,8 @@ run file, beyond docs/data-format.md section 2: root attributes ly (cell height;
 periodic in y, the run stops if a centre passes ly - 2), verlet_dist, checkpoint_every,
 threads, e_pair_clipped / e_base_clipped (analytic restitution of Eq. 5 with tensile clipping
 for m_eff = 1/2 and 1), velocity_sampling, created_by, stop_reason ('' unless a state check
-stopped the run), wall_seconds, export_seconds, n_steps (when complete), n_resumes.
+stopped the run), wall_seconds, export_seconds (over every resume), n_steps (when complete),
+n_resumes, init_digest (SHA-256 of the --init state, for --continue).
 Samples are taken inside a step after the forces and before the integrator: positions x(t),
 velocities the leapfrog v(t - dt/2) the forces were computed from, so Eq. 5 holds exactly
 between the exported overlap, vn and force; times are YADE's O.time, within dt/2 of nominal.
@@ -174,6 +175,10 @@ def build_parser() -> argparse.ArgumentParser:
     a("--overwrite", action="store_true", help="replace an existing --out")
     a("--resume", action="store_true",
       help="continue the killed run in --out from its last checkpoint; physics options are read from the file")
+    a("--continue", "--continue-run", dest="continue_run", action="store_true",
+      help="start the run as given, unless --out holds a run with the same physics and protocol options: "
+           "then continue it from its checkpoint, or leave it if complete (a changed option starts it again, "
+           "replacing --out; one stderr line says which). For workflow steps whose options may change")
     return p
 
 
@@ -280,6 +285,8 @@ def validate(ns: argparse.Namespace) -> argparse.Namespace:
                           f"rows of --dt-series {ns.dt_series}, too few for the steady criterion")
     if ns.resume and ns.overwrite:
         raise OptionError("--resume and --overwrite exclude each other")
+    if ns.continue_run and (ns.resume or ns.overwrite):
+        raise OptionError("--continue excludes --resume and --overwrite (it chooses between them)")
     if os.path.isdir(ns.out):
         raise OptionError(f"--out {ns.out} is a directory, not a run file")
     if ns.resume:
@@ -289,7 +296,7 @@ def validate(ns: argparse.Namespace) -> argparse.Namespace:
         if not os.path.isfile(ns.out) and not (os.path.isfile(run_file.copy_path(ns.out))
                                                and os.path.isfile(run_file.checkpoint_path(ns.out))):
             raise OptionError(f"--resume: no run file {ns.out}")
-    elif os.path.exists(ns.out) and not ns.overwrite:
+    elif os.path.exists(ns.out) and not (ns.overwrite or ns.continue_run):
         raise OptionError(f"{ns.out} exists (use --overwrite to replace it or --resume to continue it)")
     if ns.init and os.path.isdir(ns.init):
         raise OptionError(f"--init {ns.init} is a directory, not a run or profile file")
