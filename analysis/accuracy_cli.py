@@ -11,6 +11,8 @@ import sys
 
 from .errors import AnalysisError
 
+# yade_scripts/run_options.py's DEFAULT_DT_DIVISOR (tests/test_accuracy_soft_dt_summary.py keeps them equal)
+DEFAULT_DT_DIVISOR = 15.0
 UNITS = "Units m = d = g = 1: times in √(d/g), k in mg/d, angles in degrees."
 
 
@@ -100,6 +102,15 @@ def add_parser(sub) -> None:
                     "\"--layers 4 --lx 5 --lz 5\", which must match --init's)")
     av.add_argument("-o", "--output", required=True, help="map directory")
 
+    ss = ms.add_parser("soft-dt-summary", help="soft spheres: the time-step maps of every k side by side (map 1)",
+                       description="Reads soft_dt_k<k>.json maps (accuracy soft-dt) and writes soft_dt_summary.json: "
+                       "per k the chosen divisor, the error and cost at the default divisor, and the one divisor "
+                       "every k accepts. " + UNITS)
+    ss.add_argument("maps", nargs="+", help="soft_dt_k<k>.json map files, one per k")
+    ss.add_argument("--default-divisor", type=_positive, default=DEFAULT_DT_DIVISOR,
+                    help=f"the divisor chute.py uses by default, to check against the maps [{DEFAULT_DT_DIVISOR:g}]")
+    ss.add_argument("-o", "--output", required=True, help="map directory")
+
     st = ms.add_parser("stiffness", help="soft spheres against hard: error and N_c against k (map 2)",
                        description="Steady soft profile files at one θ against the steady hard profile at the "
                        "same θ: error per k, and the fit N_c ∝ k^p (the paper: p = −1/2). " + UNITS)
@@ -117,6 +128,9 @@ def run(args: argparse.Namespace) -> int:
             setattr(args, name, os.path.abspath(getattr(args, name)))
     if getattr(args, "soft", None):
         args.soft = [os.path.abspath(p) for p in args.soft]
+    for p in getattr(args, "maps", None) or []:
+        if not os.path.isfile(p):
+            raise AnalysisError(f"{p}: no such map file")
     out = args.output
     if os.path.exists(out) and not os.path.isdir(out):
         raise AnalysisError(f"{out}: exists and is not a directory")
@@ -142,6 +156,10 @@ def run(args: argparse.Namespace) -> int:
         ps = m.build(runs, args.init, args.theta, args.k, sorted(args.divisors), args.t_avg_start, args.t_end,
                      shlex.split(args.run_args))
         path = m.make_map(ps, out, cmd, args.init, args.theta, args.k)
+    elif args.map == "soft-dt-summary":
+        from . import accuracy_soft_dt_summary as m
+        os.makedirs(out, exist_ok=True)
+        path = m.make_summary(args.maps, out, cmd, args.default_divisor)
     elif args.map == "binary":
         from . import accuracy_binary as m
         rows = m.measure(sorted(args.k), sorted(args.divisors), os.path.join(runs, "binary_cases.json"))

@@ -52,6 +52,7 @@ soft_pid=$!
 lane_rest
 say "waiting for the soft time-step map ($OUT/lane_soft.log)"
 wait "$soft_pid" || { cat "$OUT/lane_soft.log" >&2; exit 1; }
+$PY -m analysis accuracy soft-dt-summary "$OUT/soft_dt_k2e5.json" -o "$OUT"
 
 # 3. stiffness at THETA: k = 2e4 (one warm start) and k = 2e5 (the time-step map's divisor-70 run)
 SOFT2E4=$OUT/runs/stiffness_k2e4.h5

@@ -1,0 +1,165 @@
+"""Map 1 across k: the soft time-step maps of every k (soft_dt_k<k>.json, accuracy_soft_dt)
+side by side, and the one default divisor they support (issue 10: "pick the default divisor
+from the map"). It reads the map files only: their tables are the measurements."""
+from __future__ import annotations
+
+import math
+import os
+import re
+from dataclasses import dataclass
+from typing import Sequence
+
+from .accuracy_maps import QUANTITIES, read_map, write_map
+from .accuracy_soft_dt import BOUND
+from .errors import AnalysisError
+from .names import k_name
+
+_CELL = re.compile(r"^\s*([-+0-9.eE]+|nan)\s*\(\s*([-+0-9.eE]+|nan)\s*\)\s*$")
+
+
+@dataclass(frozen=True)
+class Point:
+    """One divisor of one k's map: RMS error and statistical error (%) per quantity, cost."""
+    divisor: float
+    rms: dict[str, float]
+    stat: dict[str, float]
+    wall_per_tau: float
+
+
+@dataclass(frozen=True)
+class KMap:
+    k: float
+    ref_divisor: float
+    chosen: float | None
+    points: tuple[Point, ...]   # without the reference
+    ref_wall_per_tau: float
+
+
+def _number(x: object) -> float:
+    try:
+        return float(x)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def parse(m: dict, path: str) -> KMap:
+    """One soft_dt_k<k>.json: its rows, by column name (docs/accuracy-maps.md)."""
+    cols = m["columns"]
+    try:
+        ic, iw = cols.index("divisor"), cols.index("wall per τ [s]")
+        iq = {q: cols.index(f"{q} RMS (stat) [%]") for q in QUANTITIES}
+    except ValueError as ex:
+        raise AnalysisError(f"{path}: not a soft time-step map ({ex})") from None
+    km = re.search(r"k(\d+(?:\.\d+)?e\d+)$", str(m.get("map", "")))
+    if not km:
+        raise AnalysisError(f"{path}: map name {m.get('map')!r} is not soft_dt_k<k>")
+    points, ref = [], None
+    for r in m["rows"]:
+        div = _number(r[ic])
+        if all(r[i] == "reference" for i in iq.values()):
+            ref = (div, _number(r[iw]))
+            continue
+        rms, stat = {}, {}
+        for q, i in iq.items():
+            c = _CELL.match(str(r[i]))
+            rms[q], stat[q] = (float(c.group(1)), float(c.group(2))) if c else (math.nan, math.nan)
+        points.append(Point(div, rms, stat, _number(r[iw])))
+    if ref is None:
+        raise AnalysisError(f"{path}: no reference row")
+    chosen = m.get("chosen_divisor")
+    return KMap(float(km.group(1)), ref[0], None if chosen is None else float(chosen),
+                tuple(sorted(points, key=lambda p: p.divisor)), ref[1])
+
+
+def default_divisor(maps: Sequence[KMap]) -> tuple[float | None, str]:
+    """The smallest divisor every k's map accepts: the largest of their chosen divisors."""
+    missing = [m for m in maps if m.chosen is None]
+    if missing:
+        return None, ("no divisor below the reference meets the bound at k = "
+                      + ", ".join(k_name(m.k) for m in missing))
+    d = max(m.chosen for m in maps)   # type: ignore[type-var]
+    return d, (f"divisor {d:g}: the cheapest that every k's map accepts (at each k, every bulk deviation "
+               f"from divisor {maps[0].ref_divisor:g} is under {BOUND:g} % or within 2 combined σ from it on)")
+
+
+def _at(m: KMap, div: float) -> Point | None:
+    return next((p for p in m.points if p.divisor == div), None)
+
+
+def make_summary(paths: Sequence[str], out_dir: str, command_line: str, current: float) -> str:
+    maps = sorted((parse(read_map(p), p) for p in paths), key=lambda m: m.k)
+    if not maps:
+        raise AnalysisError("no soft time-step maps given")
+    if len({m.k for m in maps}) != len(maps):
+        raise AnalysisError("two maps of the same k")
+    d, why = default_divisor(maps)
+    cols = ["k [mg/d]", "reference divisor", "chosen divisor", f"vx RMS (stat) at {current:g} [%]",
+            f"T RMS (stat) at {current:g} [%]", f"largest resolved deviation at ≥ {current:g} [%]",
+            f"wall per τ at {current:g} [s]", f"cost {current:g} / cost {maps[0].ref_divisor:g}"]
+    rows, findings = [], []
+    for m in maps:
+        p = _at(m, current)
+        resolved = [p2.rms[q] for p2 in m.points if p2.divisor >= current for q in QUANTITIES
+                    if math.isfinite(p2.rms[q]) and p2.rms[q] > 2 * p2.stat[q]]
+        rows.append([k_name(m.k), m.ref_divisor, m.chosen,
+                     f"{p.rms['vx']:.2f} ({p.stat['vx']:.2f})" if p else None,
+                     f"{p.rms['T']:.2f} ({p.stat['T']:.2f})" if p else None,
+                     round(max(resolved), 2) if resolved else "none",
+                     round(p.wall_per_tau, 3) if p and math.isfinite(p.wall_per_tau) else None,
+                     round(p.wall_per_tau / m.ref_wall_per_tau, 3) if p and m.ref_wall_per_tau > 0 else None])
+        if m.chosen is not None and m.chosen > current:
+            findings.append(f"k = {k_name(m.k)}: the map asks for divisor {m.chosen:g}, more than the default {current:g}")
+    if d is not None:
+        verdict = ("support" if d <= current else "do not support")
+        findings.insert(0, f"the maps of k = {', '.join(k_name(m.k) for m in maps)} {verdict} the default divisor {current:g} "
+                        f"(run_options.DEFAULT_DT_DIVISOR); the cheapest divisor they all accept is {d:g}")
+    fig = figure(maps, out_dir, current)
+    return write_map(out_dir, {
+        "map": "soft_dt_summary",
+        "title": "Soft spheres: the time-step divisor at every k (map 1, all k)",
+        "command": command_line,
+        "reference": f"at each k, divisor {maps[0].ref_divisor:g} at that k (the soft_dt_k<k> maps)",
+        "error_definition": "as in the soft_dt_k<k> maps", "columns": cols, "rows": rows,
+        "figure": fig, "choice": why, "chosen_divisor": d, "findings": findings})
+
+
+def figure(maps: Sequence[KMap], out_dir: str, current: float) -> str:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullFormatter, ScalarFormatter
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    divs = sorted({p.divisor for m in maps for p in m.points} | {m.ref_divisor for m in maps})
+    for ax, q in zip(axes[:2], ("vx", "T")):
+        for m in maps:
+            ds = [p.divisor for p in m.points]
+            line, = ax.plot(ds, [p.rms[q] for p in m.points], "o-", label=f"k = {k_name(m.k)}")
+            ax.fill_between(ds, 0, [2 * p.stat[q] for p in m.points], color=line.get_color(), alpha=0.15, lw=0)
+        ax.axhline(BOUND, color="k", lw=0.8, ls="--", label=f"{BOUND:g} % bound")
+        ax.axvline(current, color="0.5", lw=0.8, label=f"default {current:g}")
+        for r in sorted({m.ref_divisor for m in maps}):
+            ax.axvline(r, color="0.5", lw=0.8, ls=":", label=f"reference {r:g}")
+        ax.set_ylabel(f"bulk {q} RMS deviation from the reference divisor [%]")
+        ax.set_title(f"{q}; shaded: below 2 combined σ (not resolved)", fontsize=9)
+        ax.set_ylim(bottom=0)
+        ax.legend(fontsize=7)
+    ax = axes[2]
+    for m in maps:
+        ds = [p.divisor for p in m.points] + [m.ref_divisor]
+        ax.plot(ds, [p.wall_per_tau for p in m.points] + [m.ref_wall_per_tau], "o-", label=f"k = {k_name(m.k)}")
+    ax.axvline(current, color="0.5", lw=0.8)
+    ax.set_yscale("log")
+    ax.set_ylabel("wall seconds per √(d/g) (one thread, as measured)")
+    ax.set_title("cost", fontsize=9)
+    ax.legend(fontsize=7)
+    for ax in axes:
+        ax.set_xscale("log")
+        ax.set_xticks(divs)
+        ax.xaxis.set_major_formatter(ScalarFormatter())
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xlabel("dt divisor (dt = t_col / divisor)")
+    fig.tight_layout()
+    name = "soft_dt_summary.png"
+    fig.savefig(os.path.join(out_dir, name), dpi=110)
+    plt.close(fig)
+    return name
