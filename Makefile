@@ -47,17 +47,21 @@ STUDY_FLAGS := -s workflow/Snakefile --cores 2 --rerun-incomplete --printshellcm
 # each ends with the study's measured time by Snakemake's own records (workflow/scripts/study_times.py)
 STUDY_TIMES := $(PY) workflow/scripts/study_times.py
 
+# $(call study_run,CONFIG FILES,OUT): run it, then its measured time over the outputs it plans now
+define study_run
+	@$(SNAKEMAKE) $(STUDY_FLAGS) --configfile $(1)
+	@$(SNAKEMAKE) -s workflow/Snakefile --configfile $(1) --summary > $(2)/summary.tsv 2>/dev/null
+	@$(STUDY_TIMES) $(2) --outputs $(2)/summary.tsv --json $(2)/study_times.json
+endef
+
 study: build
-	@$(SNAKEMAKE) $(STUDY_FLAGS) --configfile workflow/config/default.yaml workflow/config/thick.yaml
-	@$(STUDY_TIMES) out/study --json out/study/study_times.json
+	$(call study_run,workflow/config/default.yaml workflow/config/thick.yaml,out/study)
 
 study-core: build
-	@$(SNAKEMAKE) $(STUDY_FLAGS) --configfile workflow/config/core.yaml
-	@$(STUDY_TIMES) out/study-core --json out/study-core/study_times.json
+	$(call study_run,workflow/config/core.yaml,out/study-core)
 
 study-quick: build
-	@$(SNAKEMAKE) $(STUDY_FLAGS) --configfile workflow/config/quick.yaml
-	@$(STUDY_TIMES) out/study-quick --json out/study-quick/study_times.json
+	$(call study_run,workflow/config/quick.yaml,out/study-quick)
 
 clean:
 	@$(MAKE) -s -C ed_c clean

@@ -94,3 +94,20 @@ def test_cli_table_json_and_refusals(study, tmp_path):
                      (["out/s", "--directory", str(tmp_path / "nowhere")], "no Snakemake records")):
         r = subprocess.run([sys.executable, script, *bad], capture_output=True, text=True)
         assert r.returncode == 2 and msg in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_outputs_the_workflow_no_longer_plans_are_left_out(study, tmp_path):
+    """--outputs: a `snakemake --summary` table; job D's report is not in it (a rule that no
+    longer writes that file), so only jobs A-C count: busy [0, 150]."""
+    script = str(ROOT / "workflow" / "scripts" / "study_times.py")
+    table = tmp_path / "summary.tsv"
+    table.write_text("output_file\tdate\trule\tlog-file(s)\tstatus\tplan\n"
+                     + "".join(f"{p}\tWed Dec 16 08:51:02 2026\tr\t\tok\tno update\n"
+                               for p in ("out/s/a.json", "out/s/a.png", "out/s/./p_lower.json", "out/s/p_upper.json")))
+    r = subprocess.run([sys.executable, script, "out/s", "--directory", str(study), "--outputs", str(table)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "3 jobs; busy 0:02:30" in r.stdout and "report" not in r.stdout.split("busy")[1]
+    r = subprocess.run([sys.executable, script, "out/s", "--directory", str(study), "--outputs",
+                        str(tmp_path / "none.tsv")], capture_output=True, text=True)
+    assert r.returncode == 2 and "--outputs" in r.stderr

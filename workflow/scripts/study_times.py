@@ -18,7 +18,11 @@ each output is kept), so a step that resumed from a checkpoint counts from its l
 job that is running (its outputs' records are the previous execution's, older than the files or
 with the files gone: left out).
 
-  python workflow/scripts/study_times.py OUT [--directory DIR] [--json FILE]
+Records of outputs that the workflow no longer plans (a rule renamed or changed, its old output
+still on disk) are left out with --outputs FILE: the table `snakemake ... --summary` prints for
+the same config (its first column), or one path per line.
+
+  python workflow/scripts/study_times.py OUT [--directory DIR] [--outputs FILE] [--json FILE]
 """
 from __future__ import annotations
 
@@ -163,19 +167,41 @@ def format_table(out: str, s: dict) -> str:
     return "\n".join(lines)
 
 
+def planned_outputs(path: str) -> set[str]:
+    """The output paths of `snakemake --summary` (tab-separated, header `output_file ...`) or of
+    a plain list, normalised."""
+    out = set()
+    with open(path, encoding="utf-8") as f:
+        for line in f:
+            first = line.rstrip("\n").split("\t")[0].strip()
+            if first and first != "output_file":
+                out.add(os.path.normpath(first))
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="study_times.py", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("out", help="the study's output directory (config out), relative to --directory")
     ap.add_argument("--directory", default=".", help="snakemake's working directory [.]")
     ap.add_argument("--json", help="also write the summary (seconds) to this JSON file")
+    ap.add_argument("--outputs", help="count only these outputs: `snakemake --summary` of the same config, "
+                    "or one path per line")
     a = ap.parse_args(argv)
     meta = os.path.join(a.directory, ".snakemake", "metadata")
     if not os.path.isdir(meta):
         print(f"study_times.py: no Snakemake records in {meta} (run the study from --directory)",
               file=sys.stderr)
         return 2
-    jobs = jobs_under(read_records(meta), a.out, a.directory)
+    records = read_records(meta)
+    if a.outputs:
+        try:
+            keep = planned_outputs(a.outputs)
+        except OSError as ex:
+            print(f"study_times.py: --outputs: {ex}", file=sys.stderr)
+            return 2
+        records = {p: r for p, r in records.items() if os.path.normpath(p) in keep}
+    jobs = jobs_under(records, a.out, a.directory)
     if not jobs:
         print(f"study_times.py: no finished job has an output under {a.out} in {meta}", file=sys.stderr)
         return 2
