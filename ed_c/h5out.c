@@ -479,10 +479,24 @@ static int ds_readable(hid_t loc, const char *name)
     int64_t rows = ds_rows(loc, name, &cols);
     if (rows < 0) return -1;
     if (rows == 0) return 1;
-    double *buf = malloc((size_t)rows * (size_t)cols * sizeof(double));
+    /* in slabs of about 8 MB: /diffusion/y of a long run is frames x N doubles */
+    hsize_t slab = (hsize_t)1 << 20 >= cols ? ((hsize_t)1 << 20) / cols : 1;
+    if (slab > (hsize_t)rows) slab = (hsize_t)rows;
+    double *buf = malloc((size_t)slab * (size_t)cols * sizeof(double));
     if (!buf) return -1;
     hid_t d = H5Dopen2(loc, name, H5P_DEFAULT);
-    int ok = d >= 0 && H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf) >= 0;
+    hid_t fs = d >= 0 ? H5Dget_space(d) : -1;
+    int rank = fs >= 0 ? H5Sget_simple_extent_ndims(fs) : 0;
+    int ok = d >= 0 && fs >= 0 && (rank == 1 || rank == 2);
+    for (hsize_t r0 = 0; ok && r0 < (hsize_t)rows; r0 += slab) {
+        hsize_t n = (hsize_t)rows - r0 < slab ? (hsize_t)rows - r0 : slab;
+        hsize_t start[2] = {r0, 0}, count[2] = {n, cols};
+        hid_t ms = H5Screate_simple(rank, count, NULL);
+        ok = ms >= 0 && H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, NULL, count, NULL) >= 0
+             && H5Dread(d, H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, buf) >= 0;
+        if (ms >= 0) H5Sclose(ms);
+    }
+    if (fs >= 0) H5Sclose(fs);
     if (d >= 0) H5Dclose(d);
     free(buf);
     return ok ? 1 : 0;
