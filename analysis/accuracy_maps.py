@@ -7,6 +7,7 @@ import math
 import os
 import subprocess
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
@@ -69,7 +70,7 @@ def bulk_errors(a: Profile, ref: Profile, quantities: Sequence[str] = QUANTITIES
 
 
 def run_once(cmd: Sequence[str], out: str, ok_codes: Sequence[int] = (0, 3), log: str | None = None,
-             continues: bool = False) -> str:
+             continues: bool = False, progress_every: float = 60.0) -> str:
     """Run `cmd` (which writes `out`) unless `out` is already finished. A half-written file is
     replaced, unless `continues`: the command then decides itself (chute.py --continue goes on
     from the checkpoint of a killed run with the same options). Returns out."""
@@ -79,13 +80,29 @@ def run_once(cmd: Sequence[str], out: str, ok_codes: Sequence[int] = (0, 3), log
         for stale in (out, out + ".ckpt", out + ".ckpt.yade.gz", out + ".ckpt.h5"):
             if os.path.exists(stale):
                 os.remove(stale)
-    print(f"accuracy: running {os.path.basename(out)}", file=sys.stderr, flush=True)
+    name = os.path.basename(out)
+    print(f"accuracy: running {name}", file=sys.stderr, flush=True)
     with open(log or os.devnull, "a" if continues else "w") as lf:
-        r = subprocess.run(list(cmd), stdout=lf, stderr=subprocess.STDOUT, cwd=str(ROOT))
-    if r.returncode not in ok_codes:
+        rc = _run_logged(cmd, lf, name, progress_every)
+    if rc not in ok_codes:
         tail = Path(log).read_text()[-1500:] if log else ""
-        raise AnalysisError(f"{os.path.basename(out)}: {cmd[0]} exited {r.returncode} {tail}")
+        raise AnalysisError(f"{name}: {cmd[0]} exited {rc} {tail}")
     return out
+
+
+def _run_logged(cmd: Sequence[str], lf, name: str, every: float) -> int:
+    """Every output line into the log; the run's latest progress line (one with "ETA") on
+    stderr at most once per `every` wall seconds, so that an hours-long map step shows where it is."""
+    p = subprocess.Popen(list(cmd), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, cwd=str(ROOT),
+                         text=True, errors="replace")
+    last = time.monotonic()
+    assert p.stdout is not None
+    for line in p.stdout:
+        lf.write(line)
+        if "ETA" in line and time.monotonic() - last >= every:
+            last = time.monotonic()
+            print(f"accuracy: {name}: {line.strip()}", file=sys.stderr, flush=True)
+    return p.wait()
 
 
 def soft_profile(run: str, prof: str, n_blocks: int = 5) -> str:

@@ -116,3 +116,16 @@ def test_run_once_keeps_a_finished_run(tmp_path):
     before = out.stat().st_mtime_ns
     run_once([sys.executable, "-c", "import sys; sys.exit(7)"], str(out))
     assert out.stat().st_mtime_ns == before
+
+
+def test_run_once_logs_everything_and_shows_progress(tmp_path, capsys):
+    from analysis.accuracy_maps import run_once
+    out, log = tmp_path / "run.h5", tmp_path / "run.log"
+    code = ("import sys, h5py\n"
+            "for i in range(3): print(f't = {i} / 3, 10 steps/s, ETA 1s, KE/N = 1', flush=True)\n"
+            "print('other line')\n"
+            "h5py.File(sys.argv[1], 'w').attrs['complete'] = True\n")
+    run_once([sys.executable, "-c", code, str(out)], str(out), log=str(log), progress_every=0.0)
+    assert log.read_text().count("ETA") == 3 and "other line" in log.read_text()
+    err = capsys.readouterr().err
+    assert err.count("run.h5: t = ") == 3 and "other line" not in err
