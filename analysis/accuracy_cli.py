@@ -66,6 +66,8 @@ def add_parser(sub) -> None:
     sd.add_argument("--t-end", type=_positive, default=110.0, help="end of the run [110]")
     sd.add_argument("--run-args", default="", help="more options for every run, one string (e.g. the scene: "
                     "\"--layers 4 --lx 5 --lz 5\", which must match --init's)")
+    sd.add_argument("--runs-only", action="store_true", help="make the runs (DIR/runs) and their profiles, "
+                    "and write no map: a workflow runs each divisor as its own job, then the map")
     sd.add_argument("-o", "--output", required=True, help="map directory")
 
     bc = ms.add_parser("binary", help="soft spheres: one binary collision's e and t_col against the divisor",
@@ -155,6 +157,12 @@ def run(args: argparse.Namespace) -> int:
             raise AnalysisError(f"--t-end {args.t_end:g} must be after --t-avg-start {args.t_avg_start:g}")
         ps = m.build(runs, args.init, args.theta, args.k, sorted(args.divisors), args.t_avg_start, args.t_end,
                      shlex.split(args.run_args))
+        if args.runs_only:
+            print(f"accuracy: soft-dt runs done: {', '.join(m.run_path(runs, args.k, d) for d in sorted(ps))}",
+                  file=sys.stderr)
+            return 0
+        if len(ps) < 2:
+            raise AnalysisError("a time-step map needs at least two divisors (the largest is the reference)")
         path = m.make_map(ps, out, cmd, args.init, args.theta, args.k)
     elif args.map == "soft-dt-summary":
         from . import accuracy_soft_dt_summary as m

@@ -72,16 +72,18 @@ def bulk_errors(a: Profile, ref: Profile, quantities: Sequence[str] = QUANTITIES
 def run_once(cmd: Sequence[str], out: str, ok_codes: Sequence[int] = (0, 3), log: str | None = None,
              continues: bool = False, progress_every: float = 60.0) -> str:
     """Run `cmd` (which writes `out`) unless `out` is already finished. A half-written file is
-    replaced, unless `continues`: the command then decides itself (chute.py --continue goes on
-    from the checkpoint of a killed run with the same options). Returns out."""
-    if finished(out):
+    replaced, unless `continues`: the command then decides itself, also for a finished file
+    (chute.py --continue leaves a finished run with the same options and start state, goes on
+    from the checkpoint of a killed one, and starts a changed one again). Returns out."""
+    if finished(out) and not continues:
         return out
     if not continues:
         for stale in (out, out + ".ckpt", out + ".ckpt.yade.gz", out + ".ckpt.h5"):
             if os.path.exists(stale):
                 os.remove(stale)
     name = os.path.basename(out)
-    print(f"accuracy: running {name}", file=sys.stderr, flush=True)
+    print(f"accuracy: {'continuing' if continues and os.path.exists(out) else 'running'} {name}",
+          file=sys.stderr, flush=True)
     with open(log or os.devnull, "a" if continues else "w") as lf:
         rc = _run_logged(cmd, lf, name, progress_every)
     if rc not in ok_codes:

@@ -129,3 +129,12 @@ def test_run_once_logs_everything_and_shows_progress(tmp_path, capsys):
     assert log.read_text().count("ETA") == 3 and "other line" in log.read_text()
     err = capsys.readouterr().err
     assert err.count("run.h5: t = ") == 3 and "other line" not in err
+
+
+def test_run_once_asks_a_continuing_command_even_when_finished(tmp_path):
+    """A finished run may have been made from another start state: chute.py --continue checks."""
+    from analysis.accuracy_maps import run_once
+    out, asked = tmp_path / "run.h5", tmp_path / "asked"
+    subprocess.run(_writer(out), check=True)
+    run_once([sys.executable, "-c", f"open({str(asked)!r}, 'w').close()"], str(out), continues=True)
+    assert asked.exists()

@@ -78,14 +78,14 @@ def test_dry_run_default_plans_every_step(smk, tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
     stats = _job_stats(r.stdout + r.stderr)
     # 4 k values x (window + centre profile) + the edge profiles of 2e5, 3 closures, 3 soft
-    # time-step maps and their summary, 2 thick layers x (seed, run, profile); the rest once (hard_soft_centre: the
+    # time-step maps (each divisor's run a job of its own: 3 x 6) and their summary, 2 thick layers x (seed, run, profile); the rest once (hard_soft_centre: the
     # hard run at the soft runs' θ, for the report and the stiffness map)
     assert stats == {"hard_window": 1, "continuum_window": 1, "soft_window": 4, "centre": 1,
                      "soft_profile": 6, "continuum_solve": 3, "dense_run": 1, "report": 1,
                      "acc_tc": 1, "acc_averaging": 1, "acc_binary": 1, "acc_soft_dt": 3,
-                     "acc_soft_dt_summary": 1, "acc_dem_stability": 1, "acc_stiffness": 1, "acc_continuum": 1,
+                     "acc_soft_dt_run": 18, "acc_soft_dt_summary": 1, "acc_dem_stability": 1, "acc_stiffness": 1, "acc_continuum": 1,
                      "thick_seed": 2, "thick_run": 2, "thick_profile": 2, "hard_soft_centre": 1,
-                     "all": 1, "total": 36}, stats
+                     "all": 1, "total": 54}, stats
     out = r.stdout + r.stderr
     assert "window_soft_k200000.json" in out and "window_soft_k2e+06.json" in out
     assert "soft_k2e+07_centre.json" in out and "soft_k2e+07_upper.json" not in out
@@ -224,10 +224,12 @@ def test_slurm_profile_parses(tmp_path):
              + ["--profile", str(SLURM_PROFILE), "-n"], timeout=300)
     log = r.stdout + r.stderr
     assert r.returncode == 0, log[-5000:]
-    assert _job_stats(log).get("total") == 36, log[-3000:]
+    assert _job_stats(log).get("total") == 54, log[-3000:]
     # the per-k soft runtime estimates and the profile's per-rule resources are applied
     # k = 2e6, centre only: 1 round x 500 tau / 21 tau/min x 1.5 (soft_minutes in the Snakefile)
     # = 36 min; k = 2e5 with its edges: 2 rounds x 500 / 40 x 1.5 = 38 min
     assert re.search(r"wildcards: k=2e\+06\n(?:.*\n){0,2}\s*resources:.*runtime=36\b", log), log[-3000:]
     assert re.search(r"wildcards: k=200000\n(?:.*\n){0,2}\s*resources:.*runtime=38\b", log), log[-3000:]
     assert re.search(r"rule report:(?:.|\n)*?mem_mb=8000", log), log[-3000:]
+    # a time-step map's run: the map's estimate shared by divisor, 800 min x 140 / 290 + 5 = 391
+    assert re.search(r"wildcards: k=2e7, div=140\n(?:.*\n){0,3}\s*resources:.*runtime=391\b", log), log[-3000:]

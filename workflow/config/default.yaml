@@ -51,7 +51,8 @@ dense:                    # the dense-start basin run at the window centre's ang
 # nearest k; divisor 140 at k = 2e7 is the study's longest single run (~3 h on one thread).
 accuracy:
   soft_dt_k: ["2e5", "2e6", "2e7"]
-  soft_dt_args: ""              # e.g. "--divisors 10 20 35 70 140 --t-end 110"
+  soft_dt_divisors: [10, 15, 20, 35, 70, 140]   # one job each (rule acc_soft_dt_run); the largest is the reference
+  soft_dt_args: ""              # more options of accuracy soft-dt, e.g. "--t-end 110"
   soft_dt_runtime_min: {"2e5": 90, "2e6": 250, "2e7": 800}
   binary_k: ["2e5", "2e6", "2e7"]
   averaging_t_end: 5000
