@@ -42,7 +42,10 @@ bench-continuum: setup
 # The study as a Snakemake workflow (workflow/README.md); finished steps are kept, a killed
 # step is redone (after a hard kill, first: $(SNAKEMAKE) -s workflow/Snakefile --unlock).
 SNAKEMAKE := .venv/bin/snakemake
-STUDY_FLAGS := -s workflow/Snakefile --cores 2 --rerun-incomplete --printshellcmds
+# --rerun-triggers without "code": an edit of a rule's command does not redo finished steps (hours of
+# simulation for a new flag or a comment); a changed config value (params), input or file time does
+STUDY_FLAGS := -s workflow/Snakefile --cores 2 --rerun-incomplete --printshellcmds \
+	--rerun-triggers mtime params input software-env
 
 # each ends with the study's measured time by Snakemake's own records (workflow/scripts/study_times.py)
 STUDY_TIMES := $(PY) workflow/scripts/study_times.py

@@ -19,7 +19,7 @@
 #     by soft_minutes() in the Snakefile from soft.tau_estimate (500 tau), soft.tau_per_min and
 #     soft.runtime_margin (1.5): k = 2e5 -> ~30 min, 2e6 -> ~79 min, 2e7 -> ~251 min. A step cut
 #     by the time limit is redone on the next `snakemake` call, and the window CLI reuses (or
-#     --resume-s) its runs.
+#     continues, chute.py --continue) its runs.
 #   continuum window: 16 angles x 3 closures, a few s each -> 30; continuum solve, soft
 #     profiles, centre: minutes (10); report: 30; dense run: 1000 tau at most -> 10.
 
@@ -27,6 +27,7 @@ executor: slurm
 jobs: 50                   # SLURM jobs queued or running at once
 latency-wait: 60           # shared file systems: wait for outputs to appear
 rerun-incomplete: true     # a job killed by its time limit is redone
+rerun-triggers: [mtime, params, input, software-env]   # not "code": as the make targets (workflow/README.md)
 printshellcmds: true
 retries: 1                 # once more (e.g. after a node failure); the CLIs reuse finished runs
 
@@ -62,7 +63,8 @@ set-resources:
   report:
     runtime: 30
     mem_mb: 8000
-  # issue 10's maps: acc_soft_dt takes runtime from accuracy.soft_dt_runtime_min (per k); the
+  # issue 10's maps: each acc_soft_dt_run takes its share of accuracy.soft_dt_runtime_min (per k,
+  # in proportion to its divisor: soft_dt_run_minutes in the Snakefile); the
   # thick-layer runs from thick_minutes() (seed_tau / run_tau at soft.tau_per_min x 12 / layers)
   thick_profile:
     runtime: 20
