@@ -101,6 +101,7 @@ def _run_logged(cmd: Sequence[str], lf, name: str, every: float) -> int:
     assert p.stdout is not None
     for line in p.stdout:
         lf.write(line)
+        lf.flush()   # the log is where a user looks while the run goes on
         if "ETA" in line and time.monotonic() - last >= every:
             last = time.monotonic()
             print(f"accuracy: {name}: {line.strip()}", file=sys.stderr, flush=True)
