@@ -55,6 +55,7 @@ accuracy:
   soft_dt_args: ""              # more options of accuracy soft-dt, e.g. "--t-end 110"
   soft_dt_runtime_min: {"2e5": 90, "2e6": 250, "2e7": 800}
   binary_k: ["2e5", "2e6", "2e7"]
+  dem_k: ["2e5", "2e6", "2e7"]  # the DEM stability limit (divisors 1 ... 5, 20 time units each) per k
   averaging_t_end: 5000
   tc_runtime_min: 30
 
