@@ -212,3 +212,21 @@ def test_continue_restarts_when_the_init_file_was_remade(tmp_path):
     assert "has another state" in " ".join(script_stderr_lines(r.stderr))
     with h5py.File(out, "r") as f:
         assert int(f.attrs["n_resumes"]) == 0 and bool(f.attrs["complete"])
+
+
+def test_wall_clock_checkpoints_resume_to_the_same_frames(tmp_path):
+    """--checkpoint-wall: checkpoints between the simulated-time ones (here none fall inside
+    the run) and a resume from one of them gives the uninterrupted run's frames."""
+    args = [*ARGS[:ARGS.index("--checkpoint-every")], "--checkpoint-every", "100", "--checkpoint-wall", "0.5"]
+    ref_path, cut_path = tmp_path / "ref.h5", tmp_path / "cut.h5"
+    assert run_yade(CHUTE, [*args, "--out", str(ref_path)], timeout=180).returncode == 0
+    ref = read(ref_path)
+    kill_when(["yade", "-j1", "-n", "-x", str(CHUTE), *args, "--out", str(cut_path)], cut_path, "snapshots/t", 10)
+    assert os.path.exists(str(cut_path) + ".ckpt.yade.gz")
+    with h5py.File(str(cut_path) + ".ckpt.h5", "r") as f:   # a checkpoint taken after the start
+        assert f["timeseries/t"].shape[0] > 1
+    r = run_yade(CHUTE, ["--out", str(cut_path), "--resume"], timeout=180)
+    assert r.returncode == 0, r.stderr
+    res = read(cut_path)
+    assert res["resumes"] == 1 and np.array_equal(res["t"], ref["t"])
+    assert np.allclose(res["pos"], ref["pos"], atol=1e-9)

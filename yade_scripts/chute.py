@@ -454,11 +454,17 @@ class Chute:
         self._prev_wall = prev_wall = float(a.get("wall_seconds", 0.0))
         self._prev_export = prev_export = float(a.get("export_seconds", 0.0))
         while True:
+            last_ck = time.time()
+            piece = max(1, min(self.ckpt_period // 10, int(round(1.0 / self.dt))))
             while O.iter < self.n_total and self.failure is None:
-                stop = min(self.n_total, (O.iter // self.ckpt_period + 1) * self.ckpt_period)
-                O.run(stop - O.iter, True)
-                if self.failure is None and O.iter < self.n_total:
+                boundary = min(self.n_total, (O.iter // self.ckpt_period + 1) * self.ckpt_period)
+                O.run(min(boundary, O.iter + piece) - O.iter, True)
+                # --checkpoint-wall, checked every time unit (or tenth of --checkpoint-every): a slow run (k = 2e7 at
+                # divisor 140: ~0.6 time units per minute) loses minutes to a kill, not a quarter hour
+                due = O.iter % self.ckpt_period == 0 or time.time() - last_ck >= self.ns.checkpoint_wall
+                if self.failure is None and O.iter < self.n_total and due:
                     self.checkpoint()
+                    last_ck = time.time()
             if self.failure is not None or not self.drop_failed_window():
                 break
         wall = prev_wall + time.time() - wall0

@@ -169,6 +169,8 @@ def build_parser() -> argparse.ArgumentParser:
     a("--dt-series", type=float, default=0.5, help="time-series interval over the whole run, sqrt(d/g)")
     a("--dt-snapshot", type=float, default=0.1, help="snapshot interval inside the averaging window, sqrt(d/g)")
     a("--checkpoint-every", type=float, default=10.0, help="simulated time between checkpoints (O.save next to --out), sqrt(d/g)")
+    a("--checkpoint-wall", type=float, default=300.0, help="also checkpoint after this many wall seconds (checked "
+      "every time unit, or tenth of --checkpoint-every if shorter), so a slow run loses little to a kill [300]")
     a("--verlet-dist", type=float, default=DEFAULT_VERLET_DIST, help="collider verletDist, d (chosen by measurement)")
     a("--progress-every", type=float, default=5.0, help="wall-clock seconds between progress lines on stderr")
     a("--out", type=str, default=None, help="run file (HDF5) to write")
@@ -232,7 +234,7 @@ def validate(ns: argparse.Namespace) -> argparse.Namespace:
     resolved (t_avg_start and t_end are NaN with --until-steady)."""
     _resolve_protocol(ns)
     names = ["theta", "theta_start", "spin_up_ke", "t_start", "e", "k", "dt_divisor", "dt_series",
-             "dt_snapshot", "checkpoint_every", "verlet_dist", "progress_every", "steady_window",
+             "dt_snapshot", "checkpoint_every", "checkpoint_wall", "verlet_dist", "progress_every", "steady_window",
              "steady_tol", "steady_z"]
     names += ["t_max", "block_length"] if ns.until_steady else ["t_avg_start", "t_end"]
     for name in names:
@@ -273,7 +275,7 @@ def validate(ns: argparse.Namespace) -> argparse.Namespace:
         raise OptionError(f"--n-blocks must be >= 2, got {ns.n_blocks}")
     if not ns.until_steady:  # what the fixed window amounts to (as ed_c/edchute records it)
         ns.t_max, ns.block_length = ns.t_end, (ns.t_end - ns.t_avg_start) / ns.n_blocks
-    for name in ("dt_series", "dt_snapshot", "checkpoint_every", "verlet_dist", "progress_every",
+    for name in ("dt_series", "dt_snapshot", "checkpoint_every", "checkpoint_wall", "verlet_dist", "progress_every",
                  "steady_window", "t_max", "block_length"):
         if getattr(ns, name) <= 0:
             raise OptionError(f"--{name.replace('_', '-')} must be > 0, got {getattr(ns, name)}")
