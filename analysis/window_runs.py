@@ -1,7 +1,8 @@
 """The runners of the window search (analysis/window.py): one θ, one seed → one run file → a
 Point.  Hard: ed_c/edchute from the energetic start with --until-steady.  Soft: YADE's
-chute.py warm-started (--init) from a hard state, --until-steady.  A finished file is reused,
-so an interrupted search resumes where it stopped."""
+chute.py warm-started (--init) from a hard state, --until-steady.  A finished file is reused
+(soft: chute.py --continue decides, and starts a run again whose hard start was remade), so an
+interrupted search resumes where it stopped."""
 from __future__ import annotations
 
 import math
@@ -98,14 +99,15 @@ class SoftRunner:
 
     def __call__(self, theta: float, seed: int) -> Point:
         out = self.path(theta, seed)
-        if not finished(out):
-            # --continue: a killed run with the same options goes on from its checkpoint
-            cmd = ["yade", "-n", "-x", str(CHUTE), "--theta", repr(theta), "--k", repr(self.k),
-                   "--seed", str(seed), "--init", self.source(theta), "--until-steady", "--out", out] \
-                + self.extra + ["--continue"]
-            r = subprocess.run(cmd, capture_output=True, text=True)
-            if r.returncode not in (0, 3):
-                raise RuntimeError(f"chute.py failed at theta={theta} k={self.k}: {r.stderr.strip()[-2000:]}")
+        # always asked, finished or not: --continue leaves a finished run with the same options
+        # and start state, goes on from the checkpoint of a killed one, and starts one again whose
+        # hard start was remade (a rerun hard window writes the same file names)
+        cmd = ["yade", "-n", "-x", str(CHUTE), "--theta", repr(theta), "--k", repr(self.k),
+               "--seed", str(seed), "--init", self.source(theta), "--until-steady", "--out", out] \
+            + self.extra + ["--continue"]
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        if r.returncode not in (0, 3):
+            raise RuntimeError(f"chute.py failed at theta={theta} k={self.k}: {r.stderr.strip()[-2000:]}")
         return point_of(out, theta, seed)
 
 
