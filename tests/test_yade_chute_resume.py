@@ -230,3 +230,15 @@ def test_wall_clock_checkpoints_resume_to_the_same_frames(tmp_path):
     res = read(cut_path)
     assert res["resumes"] == 1 and np.array_equal(res["t"], ref["t"])
     assert np.allclose(res["pos"], ref["pos"], atol=1e-9)
+
+
+def test_continue_takes_the_same_init_file_however_spelled(tmp_path):
+    src, out, link = tmp_path / "src.h5", tmp_path / "run.h5", tmp_path / "link.h5"
+    warm = ARGS[:ARGS.index("--t-start")] + ARGS[ARGS.index("--t-start") + 2:]
+    assert run_yade(CHUTE, [*ARGS, "--out", str(src)], timeout=180).returncode == 0
+    link.symlink_to(src)
+    kill_when(["yade", "-j1", "-n", "-x", str(CHUTE), *warm, "--init", str(link), "--continue", "--out", str(out)],
+              out, "snapshots/t", 10)
+    r = run_yade(CHUTE, [*warm, "--init", str(src), "--continue", "--out", str(out)], timeout=180)
+    assert r.returncode == 0, r.stderr
+    assert "resuming from its checkpoint" in " ".join(script_stderr_lines(r.stderr))

@@ -564,6 +564,8 @@ def continue_choice(ns) -> tuple[str, str]:
             theirs = type(mine)(attrs[attr])
         except (KeyError, TypeError, ValueError):
             theirs = attrs.get(attr)
+        if opt == "init" and mine and theirs:   # the same file, however it is spelled
+            mine, theirs = os.path.realpath(mine), os.path.realpath(str(theirs))
         if not _same_value(mine, theirs):
             changed.append(f"--{opt.replace('_', '-')} {theirs!r} -> {mine!r}")
     digest = str(attrs.get("init_digest", ""))
