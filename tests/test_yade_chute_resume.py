@@ -217,7 +217,8 @@ def test_continue_restarts_when_the_init_file_was_remade(tmp_path):
 def test_wall_clock_checkpoints_resume_to_the_same_frames(tmp_path):
     """--checkpoint-wall: checkpoints between the simulated-time ones (here none fall inside
     the run) and a resume from one of them gives the uninterrupted run's frames."""
-    args = [*ARGS[:ARGS.index("--checkpoint-every")], "--checkpoint-every", "100", "--checkpoint-wall", "0.5"]
+    # a wall interval far below one time unit's wall time: every time unit is then due, on any machine
+    args = [*ARGS[:ARGS.index("--checkpoint-every")], "--checkpoint-every", "100", "--checkpoint-wall", "0.001"]
     ref_path, cut_path = tmp_path / "ref.h5", tmp_path / "cut.h5"
     assert run_yade(CHUTE, [*args, "--out", str(ref_path)], timeout=180).returncode == 0
     ref = read(ref_path)
