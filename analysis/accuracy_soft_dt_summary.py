@@ -9,7 +9,7 @@ import re
 from dataclasses import dataclass
 from typing import Sequence
 
-from .accuracy_maps import QUANTITIES, read_map, write_map
+from .accuracy_maps import QUANTITIES, BulkError, read_map, write_map
 from .accuracy_soft_dt import BOUND
 from .errors import AnalysisError
 from .names import k_name
@@ -100,7 +100,7 @@ def make_summary(paths: Sequence[str], out_dir: str, command_line: str, current:
     for m in maps:
         p = _at(m, current)
         resolved = [p2.rms[q] for p2 in m.points if p2.divisor >= current for q in QUANTITIES
-                    if math.isfinite(p2.rms[q]) and p2.rms[q] > 2 * p2.stat[q]]
+                    if BulkError(p2.rms[q], math.nan, p2.stat[q]).resolved]   # the maps' own rule
         rows.append([k_name(m.k), m.ref_divisor, m.chosen,
                      f"{p.rms['vx']:.2f} ({p.stat['vx']:.2f})" if p else None,
                      f"{p.rms['T']:.2f} ({p.stat['T']:.2f})" if p else None,
