@@ -12,7 +12,8 @@ import numpy as np
 
 from contract.profile_file import Profile
 
-from .accuracy_maps import EDCHUTE, load, pct, run_once, write_map
+from .accuracy_maps import EDCHUTE, QUANTITIES, load, pct, run_once, write_map
+from .block_calibration import calibrate, describe
 from .compare import bulk_range
 from .profiles import surface_height
 
@@ -37,13 +38,19 @@ def build(runs: str, init: str, theta: float, t_end: float, block: float, extra:
     return load(out)
 
 
-def bulk_block_series(p: Profile, q: str) -> np.ndarray:
-    """Per-block mean of q over the bulk strips (analysis/compare.py's bulk) of the coarse group."""
+def bulk_blocks(p: Profile, q: str) -> np.ndarray:
+    """Per-block values of q on the bulk strips (analysis/compare.py's bulk) of the coarse group:
+    (blocks, strips)."""
     g = p.coarse
     y = g.data["y"]
     lo, hi = bulk_range(surface_height(y, g.data["nu"]))
     sel = (y >= lo) & (y <= hi)
-    return np.nanmean(np.asarray(g.blocks[q])[:, sel], axis=1)
+    return np.asarray(g.blocks[q])[:, sel]
+
+
+def bulk_block_series(p: Profile, q: str) -> np.ndarray:
+    """Per-block mean of q over the bulk strips."""
+    return np.nanmean(bulk_blocks(p, q), axis=1)
 
 
 def autocorrelation(x: np.ndarray) -> np.ndarray:
@@ -114,7 +121,8 @@ def analyse(p: Profile) -> dict:
         res[name] = {"tau_int": tau, "dt": dt, "errs": errs, "counts": counts, "A": A,
                      "sigma_rel": 100.0 * float(np.std(x)) / abs(float(np.mean(x))), "x": x,
                      "need": {t: (A / t) ** 2 if math.isfinite(A) else math.nan for t in TARGETS}}
-    return {"lengths": lengths, "block": block, "series": res, "span": span}
+    calib = calibrate({q: bulk_blocks(p, q) for q in QUANTITIES if q in p.coarse.blocks}, block)
+    return {"lengths": lengths, "block": block, "series": res, "span": span, "calibration": calib}
 
 
 def make_map(p: Profile, out_dir: str, command_line: str) -> str:
@@ -136,6 +144,11 @@ def make_map(p: Profile, out_dir: str, command_line: str) -> str:
     r = a["series"]["KE/N"]
     findings.append(f"KE/N sampled every {r['dt']:g}: τ_int ≈ {r['tau_int']:.3g} √(d/g); the steady criterion's "
                     f"window (200) spans {200 / r['tau_int']:.0f} τ_int" if math.isfinite(r["tau_int"]) else "KE/N: τ_int not found")
+    for c in a["calibration"]:
+        findings.append(f"block errors of {c['n_blocks']} × {c['block']:g} √(d/g) blocks: the measured error of the "
+                        f"mean (spread of {c['windows']} window means) is the reported one "
+                        f"{describe(c['ratio'])} (analysis/block_calibration.py; the ratio's own error ≈ "
+                        f"{100 / math.sqrt(2 * (c['windows'] - 1)):.0f} %)")
     findings.append(f"one run of {a['span']:g} √(d/g) at θ = {float(p.attrs['theta_deg']):g}° "
                     f"(warm start), {float(p.attrs.get('wall_seconds', math.nan)):.0f} s of wall time")
     fig = figure(a, out_dir)
@@ -148,7 +161,8 @@ def make_map(p: Profile, out_dir: str, command_line: str) -> str:
         "columns": cols, "rows": rows, "figure": fig, "choice": (
             f"for bulk v_x within 2 %: average ≥ {a['series']['bulk v_x']['need'][2.0]:.0f} √(d/g) "
             f"(the default 5 × 100 = 500 gives {a['series']['bulk v_x']['A'] / math.sqrt(500):.2f} %)"),
-        "findings": findings})
+        "findings": findings,
+        "block_calibration": [dict(c, theta_deg=float(p.attrs["theta_deg"]), model="hard") for c in a["calibration"]]})
 
 
 def figure(a: dict, out_dir: str) -> str:

@@ -68,6 +68,10 @@ def add_parser(sub) -> None:
                     "\"--layers 4 --lx 5 --lz 5\", which must match --init's)")
     sd.add_argument("--runs-only", action="store_true", help="make the runs (DIR/runs) and their profiles, "
                     "and write no map: a workflow runs each divisor as its own job, then the map")
+    sd.add_argument("--block-calibration", metavar="AVERAGING_JSON", default=None,
+                    help="the averaging map (accuracy averaging): scale the statistical errors by the ratio it "
+                    "measured for the runs' block layout (5 blocks of 20 √(d/g) by default), since blocks "
+                    "about one autocorrelation time long report too small an error [none: the blocks' own]")
     sd.add_argument("-o", "--output", required=True, help="map directory")
 
     bc = ms.add_parser("binary", help="soft spheres: one binary collision's e and t_col against the divisor",
@@ -155,6 +159,10 @@ def run(args: argparse.Namespace) -> int:
         from . import accuracy_soft_dt as m
         if not args.t_end > args.t_avg_start:
             raise AnalysisError(f"--t-end {args.t_end:g} must be after --t-avg-start {args.t_avg_start:g}")
+        calib, where = (None, "")
+        if args.block_calibration and not args.runs_only:    # read first: a bad path fails before the runs
+            from .block_calibration import read_calibration
+            calib, where = read_calibration(args.block_calibration)
         ps = m.build(runs, args.init, args.theta, args.k, sorted(args.divisors), args.t_avg_start, args.t_end,
                      shlex.split(args.run_args))
         if args.runs_only:
@@ -163,7 +171,7 @@ def run(args: argparse.Namespace) -> int:
             return 0
         if len(ps) < 2:
             raise AnalysisError("a time-step map needs at least two divisors (the largest is the reference)")
-        path = m.make_map(ps, out, cmd, args.init, args.theta, args.k)
+        path = m.make_map(ps, out, cmd, args.init, args.theta, args.k, calib, where)
     elif args.map == "soft-dt-summary":
         from . import accuracy_soft_dt_summary as m
         os.makedirs(out, exist_ok=True)

@@ -11,6 +11,7 @@ from contract.profile_file import Profile
 
 from .accuracy_maps import (CHUTE, ERROR_DEFINITION, QUANTITIES, bulk_errors, load, pct, run_once,
                             soft_profile, write_map)
+from .block_calibration import describe, factors, scaled
 from .names import k_name
 from .timeseries import run_verdict
 from .window_runs import _attrs as run_attrs
@@ -71,10 +72,22 @@ def choose(errs: dict[float, dict], ref_div: float) -> tuple[float | None, str]:
                      if unresolved else f"under {BOUND:g} % or within 2 σ of the statistical error"))
 
 
-def make_map(ps: dict[float, Profile], out_dir: str, command_line: str, init: str, theta: float, k: float) -> str:
+def layout(p: Profile) -> tuple[int, float]:
+    """(blocks, block length) of a profile's averaging window."""
+    n = int(p.coarse.attrs["n_blocks"])
+    return n, (float(p.attrs["t_end"]) - float(p.attrs["t_avg_start"])) / n
+
+
+def make_map(ps: dict[float, Profile], out_dir: str, command_line: str, init: str, theta: float, k: float,
+             calibration: Sequence[dict] | None = None, calibration_source: str = "") -> str:
+    """calibration: the averaging map's block_calibration (analysis/block_calibration.py); with
+    it, the statistical errors are those of the runs' block layout times its measured ratio."""
     ref_div = max(ps)
     ref = ps[ref_div]
-    errs = {d: bulk_errors(p, ref) for d, p in ps.items() if d != ref_div}
+    raw = {d: bulk_errors(p, ref) for d, p in ps.items() if d != ref_div}
+    n, blk = layout(ref)
+    f = factors(calibration, n, blk) if calibration else None
+    errs = {d: scaled(e, f) for d, e in raw.items()} if f else raw
     c_ref = cost(ref)
     cols = (["divisor", "window check", "KE/N (window)", "wall per τ [s]", "cost / cost(ref)"]
             + [f"{q} RMS (stat) [%]" for q in QUANTITIES] + [f"{q} max [%]" for q in ("vx", "T")])
@@ -95,7 +108,17 @@ def make_map(ps: dict[float, Profile], out_dir: str, command_line: str, init: st
                 + f"; cost ×{cost(ps[d]) / c_ref:.2f} of divisor {ref_div:g}" for d in sorted(errs)]
     a0 = ref.attrs
     findings.append(f"averaging window [{float(a0.get('t_avg_start', math.nan)):g}, {float(a0.get('t_end', math.nan)):g}] "
-                    f"in 5 blocks: the statistical error sets how small an error this map can resolve")
+                    f"in {n} blocks: the statistical error sets how small an error this map can resolve")
+    if f:
+        raw_choice, _ = choose(raw, ref_div)
+        findings.append(f"statistical errors are the {n} × {blk:g} blocks' times the ratio measured for that layout "
+                        f"({describe(f)}; {calibration_source or 'the averaging map'}): {blk:g}-long blocks are "
+                        f"about one autocorrelation time, and their own error is biased low. With the uncorrected "
+                        f"block errors the rule would choose divisor "
+                        + (f"{raw_choice:g}" if raw_choice is not None else "none"))
+    elif calibration is not None:
+        findings.append(f"the block calibration has no {n} × {blk:g} layout: statistical errors are the blocks' own, "
+                        f"biased low if a block is not much longer than τ_int")
     fig = figure(ps, errs, ref_div, out_dir, k)
     return write_map(out_dir, {
         "map": f"soft_dt_k{k_name(k)}",

@@ -54,3 +54,32 @@ def test_segment_errors_of_correlated_noise_follow_two_tau_over_length():
 def test_too_few_segments_give_nan():
     errs, counts = segment_errors(np.ones(10), 1.0, np.array([5.0]))
     assert math.isnan(errs[0]) and counts[0] == 2
+
+
+def test_the_map_carries_the_block_calibration_of_its_run(tmp_path):
+    """5000 time units in 5-unit blocks of white noise: every layout with ≥ 20 windows is there,
+    each ratio near 1 (independent blocks report their error correctly)."""
+    from analysis.accuracy_averaging import make_map
+    from analysis.accuracy_maps import read_map
+    from contract.profile_file import Profile, ProfileGroup
+    rng = np.random.default_rng(5)
+    y = np.arange(14) + 0.5
+    nb = 1000
+    data = {"y": y, "nu": np.where(y < 12, 0.55, 0.0)}
+    blocks = {q: 1.0 + 0.02 * rng.standard_normal((nb, y.size)) for q in ("vx", "T", "nu", "P", "Gamma")}
+    blocks["nu"] = blocks["nu"] * data["nu"]
+    g = ProfileGroup(attrs={"dy": 1.0, "kind": "strip", "n_blocks": nb}, data=data, blocks=blocks)
+    t = np.arange(0, 5000, 0.5)
+    p = Profile(path="x", attrs={"model": "hard", "t_avg_start": 0.0, "t_end": 5000.0, "theta_deg": 13.4,
+                                 "dt_series": 0.5, "wall_seconds": 1.0},
+                groups={"coarse": g},
+                timeseries={"t": t, "ke_per_particle": 10 + rng.standard_normal(t.size),
+                            "vx_mean": 5 + rng.standard_normal(t.size)})
+    m = read_map(make_map(p, str(tmp_path), "cmd"))
+    c = {(e["n_blocks"], e["block"]): e for e in m["block_calibration"]}
+    assert set(c) == {(5, 20.0), (5, 40.0), (10, 20.0)}      # 5 × 100 fits only 10 times
+    assert c[(5, 20.0)]["windows"] == 50 and c[(5, 20.0)]["theta_deg"] == 13.4
+    for e in c.values():
+        for q, r in e["ratio"].items():
+            assert 0.6 < r < 1.4, (e, q)
+    assert any("5 × 20" in f for f in m["findings"])

@@ -31,8 +31,8 @@ if ! done_file "$START/soft_k2e5.h5"; then
 fi
 
 lane_soft() {
-    say "soft time-step map, k = 2e5 (divisors 10 ... 140; about 40 min on one core)"
-    $PY -m analysis accuracy soft-dt --init "$START/soft_k2e5.h5" --theta "$THETA" --k 2e5 -o "$OUT"
+    say "soft time-step runs, k = 2e5 (divisors 10 ... 140; about 40 min on one core)"
+    $PY -m analysis accuracy soft-dt --init "$START/soft_k2e5.h5" --theta "$THETA" --k 2e5 --runs-only -o "$OUT"
 }
 lane_rest() {
     say "hard TC map (10 runs from the steady state)"
@@ -52,6 +52,9 @@ soft_pid=$!
 lane_rest
 say "waiting for the soft time-step map ($OUT/lane_soft.log)"
 wait "$soft_pid" || { cat "$OUT/lane_soft.log" >&2; exit 1; }
+say "soft time-step map, k = 2e5 (its errors calibrated by the averaging map's block layout ratio)"
+$PY -m analysis accuracy soft-dt --init "$START/soft_k2e5.h5" --theta "$THETA" --k 2e5 \
+    --block-calibration "$OUT/averaging.json" -o "$OUT"
 $PY -m analysis accuracy soft-dt-summary "$OUT/soft_dt_k2e5.json" -o "$OUT"
 
 # 3. stiffness at THETA: k = 2e4 (one warm start) and k = 2e5 (the time-step map's divisor-70 run)
