@@ -87,7 +87,8 @@ def add_parser(sub) -> None:
                        description="Short soft chute runs warm-started from one steady state, for each k and "
                        "small dt divisors: does the run stay bounded, or do its health checks stop it with a "
                        "valid file and a stated reason? " + UNITS)
-    ds.add_argument("--init", required=True, help="a steady run file (hard or soft) at --theta")
+    ds.add_argument("--init", required=True, nargs="+", help="a steady soft run file at --theta, or one per "
+                    "--k in the same order (best: each at its own k, whose overlaps it starts with)")
     ds.add_argument("--theta", type=_angle, required=True, help="inclination, degrees")
     ds.add_argument("--k", type=_positive, nargs="+", default=[2e5, 2e6], help="stiffnesses, mg/d [2e5 2e6]")
     ds.add_argument("--divisors", type=_positive, nargs="+", default=[1, 1.5, 2, 3, 5], help="dt divisors [1 1.5 2 3 5]")
@@ -130,8 +131,9 @@ def run(args: argparse.Namespace) -> int:
         if len(sys.argv) > 2 and sys.argv[1] == "accuracy" else f"python -m analysis accuracy {args.map} ..."
     # the runs start in the repository (cwd of the run commands): every path absolute first
     for name in ("output", "init", "hard"):
-        if getattr(args, name, None):
-            setattr(args, name, os.path.abspath(getattr(args, name)))
+        v = getattr(args, name, None)
+        if v:
+            setattr(args, name, [os.path.abspath(p) for p in v] if isinstance(v, list) else os.path.abspath(v))
     if getattr(args, "soft", None):
         args.soft = [os.path.abspath(p) for p in args.soft]
     for p in getattr(args, "maps", None) or []:
@@ -141,9 +143,10 @@ def run(args: argparse.Namespace) -> int:
     if os.path.exists(out) and not os.path.isdir(out):
         raise AnalysisError(f"{out}: exists and is not a directory")
     for name in ("init", "hard"):
-        p = getattr(args, name, None)
-        if p is not None and not os.path.isfile(p):
-            raise AnalysisError(f"--{name} {p}: no such file")
+        v = getattr(args, name, None)
+        for p in (v if isinstance(v, list) else [] if v is None else [v]):
+            if not os.path.isfile(p):
+                raise AnalysisError(f"--{name} {p}: no such file")
     for p in getattr(args, "soft", None) or []:
         if not os.path.isfile(p):
             raise AnalysisError(f"--soft {p}: no such file")
@@ -182,8 +185,11 @@ def run(args: argparse.Namespace) -> int:
         path = m.make_map(rows, out, cmd)
     elif args.map == "dem-stability":
         from . import accuracy_dem_stability as m
-        cases = m.build(runs, args.init, args.theta, sorted(args.k), args.divisors, args.t_end,
-                        shlex.split(args.run_args))
+        try:
+            inits = m.inits_per_k(args.init, args.k)
+        except ValueError as ex:
+            raise AnalysisError(str(ex)) from None
+        cases = m.build(runs, inits, args.theta, args.divisors, args.t_end, shlex.split(args.run_args))
         path = m.make_map(cases, out, cmd, args.theta, args.t_end)
     elif args.map == "averaging":
         from . import accuracy_averaging as m

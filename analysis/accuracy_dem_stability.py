@@ -28,12 +28,15 @@ def run_path(runs: str, k: float, div: float) -> str:
 
 def one(runs: str, init: str, theta: float, k: float, div: float, t_end: float,
         extra: Sequence[str] = ()) -> dict:
-    """Run one case once (the outcome is kept in a .json beside the run file)."""
+    """Run one case once (the outcome is kept in a .json beside the run file, and reused only
+    for the same start state)."""
     out = run_path(runs, k, div)
     side = out + ".json"
     if os.path.exists(side):
         with open(side) as f:
-            return json.load(f)
+            kept = json.load(f)
+        if kept.get("init") == os.path.realpath(init):
+            return kept
     for stale in (out, out + ".ckpt.h5", out + ".ckpt.yade.gz"):
         if os.path.exists(stale):
             os.remove(stale)
@@ -41,7 +44,8 @@ def one(runs: str, init: str, theta: float, k: float, div: float, t_end: float,
            "--init", init, "--t-avg-start", repr(t_end / 2), "--t-end", repr(t_end), "--n-blocks", "2", "--allow-unstable-dt", *extra, "--out", out]
     r = subprocess.run(cmd, capture_output=True, text=True, cwd=str(ROOT))
     errs = [ln for ln in r.stderr.splitlines() if ln.strip() and not ln.startswith(("t = ", "Welcome", "Using", "TCP", "XMLRPC", "Running"))]
-    res = {"k": k, "divisor": div, "exit": r.returncode, "message": errs[-1] if errs else ""}
+    res = {"k": k, "divisor": div, "exit": r.returncode, "message": errs[-1] if errs else "",
+           "init": os.path.realpath(init)}
     res.update(inspect(out))
     with open(side, "w") as f:
         json.dump(res, f)
@@ -81,10 +85,26 @@ def fate(c: dict) -> str:
     return "stable"
 
 
-def build(runs: str, init: str, theta: float, ks: Sequence[float], divisors: Sequence[float],
+def inits_per_k(inits: Sequence[str], ks: Sequence[float]) -> dict[float, str]:
+    """One start state for every k, or one per k in the order of ks. A state of another k starts
+    the run with that k's overlaps: at k = 2e7 from a 2e4 state the release of their elastic energy
+    raised KE/N ×1.6 within one time unit at every divisor, a transient that is no instability."""
+    if len(inits) == 1:
+        return {k: inits[0] for k in ks}
+    if len(inits) != len(ks):
+        raise ValueError(f"{len(inits)} --init files for {len(ks)} --k values: give one, or one per k")
+    return dict(zip(ks, inits))
+
+
+def build(runs: str, inits: dict[float, str], theta: float, divisors: Sequence[float],
           t_end: float, extra: Sequence[str] = ()) -> list[dict]:
     os.makedirs(runs, exist_ok=True)
-    return [one(runs, init, theta, k, d, t_end, extra) for k in ks for d in sorted(divisors, reverse=True)]
+    return [one(runs, inits[k], theta, k, d, t_end, extra) for k in sorted(inits)
+            for d in sorted(divisors, reverse=True)]
+
+
+def _starts(cases: list[dict]) -> dict[float, str]:
+    return {c["k"]: c.get("init", "?") for c in sorted(cases, key=lambda c: c["k"])}
 
 
 def make_map(cases: list[dict], out_dir: str, command_line: str, theta: float, t_end: float) -> str:
@@ -117,7 +137,8 @@ def make_map(cases: list[dict], out_dir: str, command_line: str, theta: float, t
     return write_map(out_dir, {
         "map": "dem_stability", "title": f"Soft spheres: the DEM time-step stability limit at θ = {theta:g}°",
         "command": command_line,
-        "reference": f"runs of {t_end:g} √(d/g) from one steady state; stable = ran to the end with KE/N "
-                     f"growing by less than ×{UNSTABLE_KE:g}",
+        "reference": f"runs of {t_end:g} √(d/g), each k from a steady state ("
+                     + "; ".join(f"k = {k_name(k)}: {os.path.basename(i)}" for k, i in _starts(cases).items())
+                     + f"); stable = ran to the end with KE/N growing by less than ×{UNSTABLE_KE:g}",
         "error_definition": "fate of each run; the e error of the same divisors is in the binary-collision map",
         "columns": cols, "rows": rows, "figure": None, "choice": "", "findings": findings})
