@@ -133,23 +133,30 @@ def figure(ps: dict[float, Profile], errs: dict, ref_div: float, out_dir: str, k
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
     ds = sorted(errs)
     for q, mk in zip(QUANTITIES, "osd^v"):
         r = [errs[d][q].rms for d in ds]
-        s = [errs[d][q].stat for d in ds]
+        s = [2.0 * errs[d][q].stat for d in ds]     # the rule's threshold: solid above dotted = resolved
         a1.plot(ds, r, mk + "-", label=f"{q} RMS")
         a1.plot(ds, s, mk + ":", color=a1.lines[-1].get_color(), alpha=0.6, lw=1)
     a1.axhline(BOUND, color="k", lw=0.8, ls="--", label=f"{BOUND:g} % bound")
     a1.set_xscale("log"); a1.set_yscale("log")
     a1.set_xlabel("dt divisor (dt = t_col / divisor)"); a1.set_ylabel(f"bulk deviation from divisor {ref_div:g}  [%]")
-    a1.set_title(f"k = {k_name(k)}: error (solid) and statistical error (dotted)", fontsize=9)
+    a1.set_title(f"k = {k_name(k)}: error (solid) and 2 σ statistical error (dotted)", fontsize=9)
     a1.legend(fontsize=7)
     dd = sorted(ps)
     a2.plot(dd, [cost(ps[d]) for d in dd], "ko-", label="measured (each run on its own: load varies)")
     a2.plot(dd, [cost(ps[ref_div]) * d / ref_div for d in dd], "k--", lw=0.8,
             label=f"∝ divisor (steps per √(d/g)) through {ref_div:g}")
     a2.set_xscale("log"); a2.set_yscale("log")
+    for ax, ticks in ((a1, ds), (a2, dd)):     # the divisors themselves, in plain numbers
+        ax.set_xticks(ticks)
+        ax.xaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
+        ax.xaxis.set_minor_locator(matplotlib.ticker.NullLocator())
+        ax.yaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
+        ax.yaxis.set_minor_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
     a2.set_xlabel("dt divisor"); a2.set_ylabel("wall seconds per √(d/g) (one thread)")
     a2.set_title("cost", fontsize=9)
     a2.legend(fontsize=7)
