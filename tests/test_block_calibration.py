@@ -1,7 +1,6 @@
 """analysis/block_calibration.py: the measured ratio between the error of a window mean and the
 error its n blocks report, against exact results for white and AR(1) noise, and its use by the
 soft time-step map."""
-import json
 import math
 
 import numpy as np
@@ -143,4 +142,3 @@ def test_the_soft_dt_map_scales_its_errors_and_says_what_the_raw_rule_chose(tmp_
     other = read_map(accuracy_soft_dt.make_map(ps, str(tmp_path / "oth"), "cmd", "init.h5", 13.4, 2e5,
                                                [dict(calib[0], block=40.0)], "where"))
     assert other["rows"] == raw["rows"] and any("has no 5 × 20 layout" in f for f in other["findings"])
-    json.dumps(cal)
