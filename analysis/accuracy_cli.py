@@ -68,10 +68,7 @@ def add_parser(sub) -> None:
                     "\"--layers 4 --lx 5 --lz 5\", which must match --init's)")
     sd.add_argument("--runs-only", action="store_true", help="make the runs (DIR/runs) and their profiles, "
                     "and write no map: a workflow runs each divisor as its own job, then the map")
-    sd.add_argument("--block-calibration", metavar="AVERAGING_JSON", default=None,
-                    help="the averaging map (accuracy averaging): scale the statistical errors by the ratio it "
-                    "measured for the runs' block layout (5 blocks of 20 √(d/g) by default), since blocks "
-                    "about one autocorrelation time long report too small an error [none: the blocks' own]")
+    _calibration_option(sd, "the runs' block layout (5 blocks of 20 √(d/g) by default)")
     sd.add_argument("-o", "--output", required=True, help="map directory")
 
     bc = ms.add_parser("binary", help="soft spheres: one binary collision's e and t_col against the divisor",
@@ -123,7 +120,22 @@ def add_parser(sub) -> None:
                        "same θ: error per k, and the fit N_c ∝ k^p (the paper: p = −1/2). " + UNITS)
     st.add_argument("--hard", required=True, help="steady hard profile (run) file")
     st.add_argument("--soft", nargs="+", required=True, help="steady soft profile files, one per k")
+    _calibration_option(st, "each profile's own block layout (hard and soft apart)")
     st.add_argument("-o", "--output", required=True, help="map directory")
+
+
+def _calibration_option(p: argparse.ArgumentParser, whose: str) -> None:
+    p.add_argument("--block-calibration", metavar="AVERAGING_JSON", default=None,
+                   help=f"the averaging map (accuracy averaging): scale the statistical errors by the ratio it "
+                   f"measured for {whose}, since blocks about one autocorrelation time long report too small "
+                   f"an error [none: the blocks' own]")
+
+
+def _calibration(args: argparse.Namespace) -> tuple[list | None, str]:
+    if not getattr(args, "block_calibration", None):
+        return None, ""
+    from .block_calibration import read_calibration
+    return read_calibration(args.block_calibration)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -162,10 +174,8 @@ def run(args: argparse.Namespace) -> int:
         from . import accuracy_soft_dt as m
         if not args.t_end > args.t_avg_start:
             raise AnalysisError(f"--t-end {args.t_end:g} must be after --t-avg-start {args.t_avg_start:g}")
-        calib, where = (None, "")
-        if args.block_calibration and not args.runs_only:    # read first: a bad path fails before the runs
-            from .block_calibration import read_calibration
-            calib, where = read_calibration(args.block_calibration)
+        # read first: a bad path fails before the runs
+        calib, where = (None, "") if args.runs_only else _calibration(args)
         ps = m.build(runs, args.init, args.theta, args.k, sorted(args.divisors), args.t_avg_start, args.t_end,
                      shlex.split(args.run_args))
         if args.runs_only:
@@ -197,6 +207,7 @@ def run(args: argparse.Namespace) -> int:
         path = m.make_map(run_file, out, cmd)
     else:
         from . import accuracy_stiffness as m
-        path = m.make_map(args.hard, args.soft, out, cmd)
+        calib, where = _calibration(args)
+        path = m.make_map(args.hard, args.soft, out, cmd, calib, where)
     print(f"accuracy: wrote {path}")
     return 0

@@ -10,7 +10,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -46,8 +46,10 @@ class BulkError:
         return math.isfinite(self.rms) and self.rms > 2.0 * self.stat
 
 
-def bulk_error(a: Profile, ref: Profile, q: str, group: str = "coarse") -> BulkError:
-    """Deviation of quantity q of profile a from ref on their common strips."""
+def bulk_error(a: Profile, ref: Profile, q: str, group: str = "coarse", fa: float = 1.0, fb: float = 1.0) -> BulkError:
+    """Deviation of quantity q of profile a from ref on their common strips. fa, fb multiply the
+    block errors of a and ref before they are combined (a measured block calibration,
+    analysis/block_calibration.py, for each profile's own layout)."""
     ga, gb = a.groups.get(group), ref.groups.get(group)
     if ga is None or gb is None or q not in ga.data or q not in gb.data:
         return BulkError(math.nan, math.nan, math.nan)
@@ -61,12 +63,21 @@ def bulk_error(a: Profile, ref: Profile, q: str, group: str = "coarse") -> BulkE
     if d.n_bulk == 0:
         return BulkError(math.nan, math.nan, math.nan)
     sel = (y >= d.y_lo) & (y <= d.y_hi) & np.isfinite(ga.data[q][ia]) & np.isfinite(gb.data[q][ib])
-    comb = np.sqrt(np.nan_to_num(ea[sel]) ** 2 + np.nan_to_num(eb[sel]) ** 2) / d.scale
+    comb = np.sqrt((fa * np.nan_to_num(ea[sel])) ** 2 + (fb * np.nan_to_num(eb[sel])) ** 2) / d.scale
     return BulkError(100.0 * d.rms_rel, 100.0 * d.max_rel, 100.0 * float(np.sqrt(np.mean(comb ** 2))))
 
 
-def bulk_errors(a: Profile, ref: Profile, quantities: Sequence[str] = QUANTITIES) -> dict[str, BulkError]:
-    return {q: bulk_error(a, ref, q) for q in quantities}
+def bulk_errors(a: Profile, ref: Profile, quantities: Sequence[str] = QUANTITIES,
+                fa: Mapping[str, float] | None = None, fb: Mapping[str, float] | None = None) -> dict[str, BulkError]:
+    """fa, fb: per-quantity factors on the block errors of a and ref (missing quantities: 1)."""
+    fa, fb = fa or {}, fb or {}
+    return {q: bulk_error(a, ref, q, fa=fa.get(q, 1.0), fb=fb.get(q, 1.0)) for q in quantities}
+
+
+def layout(p: Profile) -> tuple[int, float]:
+    """(blocks, block length) of a profile's averaging window."""
+    n = int(p.coarse.attrs["n_blocks"])
+    return n, (float(p.attrs["t_end"]) - float(p.attrs["t_avg_start"])) / n
 
 
 def run_once(cmd: Sequence[str], out: str, ok_codes: Sequence[int] = (0, 3), log: str | None = None,

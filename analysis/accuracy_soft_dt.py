@@ -9,7 +9,7 @@ from typing import Sequence
 
 from contract.profile_file import Profile
 
-from .accuracy_maps import (CHUTE, ERROR_DEFINITION, QUANTITIES, bulk_errors, load, pct, run_once,
+from .accuracy_maps import (CHUTE, ERROR_DEFINITION, QUANTITIES, bulk_errors, layout, load, pct, run_once,
                             soft_profile, write_map)
 from .block_calibration import describe, factors, scaled
 from .names import k_name
@@ -70,12 +70,6 @@ def choose(errs: dict[float, dict], ref_div: float) -> tuple[float | None, str]:
                   + (f"within its statistical error (none resolved above 2 σ; σ up to {smax:.1f} %): the time-step "
                      "error is below this map's resolution, and the binary-collision map bounds it"
                      if unresolved else f"under {BOUND:g} % or within 2 σ of the statistical error"))
-
-
-def layout(p: Profile) -> tuple[int, float]:
-    """(blocks, block length) of a profile's averaging window."""
-    n = int(p.coarse.attrs["n_blocks"])
-    return n, (float(p.attrs["t_end"]) - float(p.attrs["t_avg_start"])) / n
 
 
 def make_map(ps: dict[float, Profile], out_dir: str, command_line: str, init: str, theta: float, k: float,

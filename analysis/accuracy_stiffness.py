@@ -1,7 +1,12 @@
 """Map 2 of issue 10: soft stiffness against the hard spheres at the same θ. The paper (Sec. V B,
 Sec. VII): profiles "identical for k ≥ 2e6", and N_c ∝ k^(−1/2). Here both as numbers: the bulk
 error of each steady soft profile against the steady hard profile, with its statistical error,
-and the fitted exponent p with its uncertainty (analysis/contacts_vs_k.py)."""
+and the fitted exponent p with its uncertainty (analysis/contacts_vs_k.py).
+
+With the averaging map's block calibration (analysis/block_calibration.py), each profile's block
+errors are multiplied by the ratio measured for its own layout (the soft runs' 5 × 40, say)
+before they are combined; a layout the calibration lacks keeps its blocks' own errors, and the
+findings say which."""
 from __future__ import annotations
 
 import math
@@ -10,7 +15,8 @@ from typing import Sequence
 
 import numpy as np
 
-from .accuracy_maps import ERROR_DEFINITION, QUANTITIES, bulk_errors, load, pct, write_map
+from .accuracy_maps import ERROR_DEFINITION, QUANTITIES, bulk_errors, layout, load, pct, write_map
+from .block_calibration import describe, factors
 from .names import k_name
 from .contacts_vs_k import fit_power_law
 from .errors import AnalysisError
@@ -26,7 +32,13 @@ def window_ke(p) -> float:
     return float(np.mean(ke[sel])) if np.any(sel) else math.nan
 
 
-def make_map(hard_path: str, soft_paths: Sequence[str], out_dir: str, command_line: str) -> str:
+def _layout_factors(p, calibration: Sequence[dict] | None) -> tuple[tuple[int, float], dict[str, float] | None]:
+    n, blk = layout(p)
+    return (n, blk), (factors(calibration, n, blk) if calibration else None)
+
+
+def make_map(hard_path: str, soft_paths: Sequence[str], out_dir: str, command_line: str,
+             calibration: Sequence[dict] | None = None, calibration_source: str = "") -> str:
     hard = load(hard_path)
     if hard.model != "hard" or not hard.groups:
         raise AnalysisError(f"{hard_path}: not a hard profile with /profiles")
@@ -45,16 +57,25 @@ def make_map(hard_path: str, soft_paths: Sequence[str], out_dir: str, command_li
         + ["v_x max [%]", "contacts per volume"]
     rows, findings = [], []
     ke_h = window_ke(hard)
+    (hn, hb), fh = _layout_factors(hard, calibration)
+    errs = []
     for p in softs:
-        e = bulk_errors(p, hard)
+        (sn, sb), fs = _layout_factors(p, calibration)
+        e = bulk_errors(p, hard, fa=fs, fb=fh)
+        errs.append(e)
         ke = window_ke(p)
         win = f"[{float(p.attrs['t_avg_start']):.1f}, {float(p.attrs['t_end']):.1f}]"
         rows.append([k_name(float(p.attrs["k"])), run_verdict(p.attrs, p.timeseries).name, win, pct(ke / ke_h, 3)]
                     + [f"{e[q].rms:.2f} ({e[q].stat:.2f})" for q in QUANTITIES]
                     + [pct(e["vx"].max, 2), pct(float(p.attrs.get("contacts_per_volume_mean", math.nan)), 4)])
         res = [q for q in QUANTITIES if e[q].resolved]
-        findings.append(f"k = {k_name(float(p.attrs['k']))}: bulk RMS v_x {e['vx'].rms:.2f} ± {e['vx'].stat:.2f} %, "
-                        f"T {e['T'].rms:.2f} ± {e['T'].stat:.2f} %; resolved above 2 σ: {', '.join(res) or 'none'}")
+        line = (f"k = {k_name(float(p.attrs['k']))}: bulk RMS v_x {e['vx'].rms:.2f} ± {e['vx'].stat:.2f} %, "
+                f"T {e['T'].rms:.2f} ± {e['T'].stat:.2f} %; resolved above 2 σ: {', '.join(res) or 'none'}")
+        if calibration is not None:
+            raw = [q for q, x in bulk_errors(p, hard).items() if x.resolved]
+            line += (f" (its {sn} × {sb:g} blocks: " + (describe(fs) if fs else "not calibrated, their own errors")
+                     + f"; with every profile's own block errors: {', '.join(raw) or 'none'})")
+        findings.append(line)
     ks = np.array([float(p.attrs["k"]) for p in softs])
     nc = np.array([float(p.attrs.get("contacts_per_volume_mean", math.nan)) for p in softs])
     ne = np.array([float(p.attrs.get("contacts_per_volume_mean_err", math.nan)) for p in softs])
@@ -65,7 +86,11 @@ def make_map(hard_path: str, soft_paths: Sequence[str], out_dir: str, command_li
                         "the paper: −1/2")
     findings.append(f"hard reference {os.path.basename(hard_path)}: {hv}, window "
                     f"[{float(hard.attrs['t_avg_start']):g}, {float(hard.attrs['t_end']):g}]")
-    fig = figure(softs, hard, ks, nc, fit, out_dir)
+    if calibration is not None:
+        findings.append(f"statistical errors: each profile's block errors times the ratio measured for its layout "
+                        f"({calibration_source or 'the averaging map'}); the hard reference's {hn} × {hb:g} blocks: "
+                        + (describe(fh) if fh else "not in the calibration, their own errors"))
+    fig = figure(softs, errs, ks, nc, fit, out_dir)
     return write_map(out_dir, {
         "map": "stiffness", "title": f"Soft spheres against hard at θ = {theta:g}°: stiffness k (map 2)",
         "command": command_line, "reference": f"the steady hard profile {os.path.basename(hard_path)}",
@@ -73,13 +98,13 @@ def make_map(hard_path: str, soft_paths: Sequence[str], out_dir: str, command_li
         "fit_p": None if fit is None else fit.p, "findings": findings})
 
 
-def figure(softs, hard, ks, nc, fit, out_dir: str) -> str:
+def figure(softs, errs, ks, nc, fit, out_dir: str) -> str:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
     for q, mk in zip(QUANTITIES, "osd^v"):
-        es = [bulk_errors(p, hard, (q,))[q] for p in softs]
+        es = [e[q] for e in errs]
         a1.errorbar(ks, [e.rms for e in es], yerr=[e.stat for e in es], fmt=mk + "-", ms=5, capsize=2, label=q)
     a1.set_xscale("log"); a1.set_yscale("log")
     a1.set_xlabel("k  [mg/d]"); a1.set_ylabel("bulk RMS deviation from hard  [%] (bars: statistical)")
@@ -89,8 +114,13 @@ def figure(softs, hard, ks, nc, fit, out_dir: str) -> str:
     if fit is not None:
         kk = np.geomspace(ks[ok].min(), ks[ok].max(), 20)
         a2.plot(kk, np.exp(fit.log_a) * kk ** fit.p, "r-", label=f"fit p = {fit.p:.3f} ± {fit.p_err:.3f}")
-    a2.set_xscale("log"); a2.set_yscale("log")
-    a2.set_xlabel("k  [mg/d]"); a2.set_ylabel("contacts per unit volume  [d⁻³]"); a2.legend(fontsize=7)
+    if ok.any():
+        a2.set_xscale("log"); a2.set_yscale("log")
+        a2.legend(fontsize=7)
+    else:    # profiles without the contact count (older files): say so instead of an empty log axis
+        a2.text(0.5, 0.5, "no contacts_per_volume_mean in the soft profiles", ha="center", va="center",
+                transform=a2.transAxes, fontsize=8)
+    a2.set_xlabel("k  [mg/d]"); a2.set_ylabel("contacts per unit volume  [d⁻³]")
     fig.tight_layout()
     name = "stiffness.png"
     fig.savefig(os.path.join(out_dir, name), dpi=110)

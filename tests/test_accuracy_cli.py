@@ -17,6 +17,8 @@ from analysis.__main__ import main
     (["soft-dt", "--init", "{f}", "--theta", "13", "--k", "2e5", "--block-calibration", "{f}", "-o", "{d}"],
      "--block-calibration"),
     (["stiffness", "--hard", "{f}", "--soft", "NOPE.h5", "-o", "{d}"], "no such file"),
+    (["stiffness", "--hard", "{f}", "--soft", "{f}", "--block-calibration", "NOPE.json", "-o", "{d}"],
+     "--block-calibration"),
     (["averaging", "--init", "{f}", "--theta", "13", "-o", "{f}"], "not a directory"),
     (["binary", "--k", "0", "-o", "{d}"], "positive"),
 ])

@@ -66,7 +66,8 @@ if ! done_file "$SOFT2E4"; then
 fi
 [ -f "${SOFT2E4%.h5}_prof.h5" ] || $PY -m analysis profiles "$SOFT2E4" -o "${SOFT2E4%.h5}_prof.h5"
 $PY -m analysis accuracy stiffness --hard "$START/hard.h5" \
-    --soft "${SOFT2E4%.h5}_prof.h5" "$OUT/runs/soft_dt_k2e5_div70_prof.h5" -o "$OUT"
+    --soft "${SOFT2E4%.h5}_prof.h5" "$OUT/runs/soft_dt_k2e5_div70_prof.h5" \
+    --block-calibration "$OUT/averaging.json" -o "$OUT"
 
 say "report"
 $PY -m analysis report "$START/hard.h5" --accuracy "$OUT" -o "$OUT/report" --browser-check
