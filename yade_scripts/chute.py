@@ -35,6 +35,7 @@ from contract import steady  # noqa: E402
 from contract.profile_file import ProfileFileError, check_version  # noqa: E402
 
 import contact_law  # noqa: E402
+import energy_balance  # noqa: E402
 import health  # noqa: E402
 import progress  # noqa: E402
 import run_file  # noqa: E402
@@ -98,6 +99,7 @@ class Chute:
         self.source_protocol = ""
         self.init_t = init_state.t if init_state is not None else NAN
         self.steady_rows = ([], [], [])  # t, ke, vx of the series rows since t_switch
+        self.energy_rows = ([], [], [])  # t, E, gravity power of the series rows since t_switch (or the resume)
         self.last_check = None
         self.stop_verdict = ""
         self.tasks, self.next = {}, {}
@@ -239,6 +241,7 @@ class Chute:
         """End of the spin-up: gravity to --theta from this step on."""
         self.newton.gravity = tuple(float(g) for g in scene.gravity(self.ns.theta))
         self.t_switch, self.ke_at_switch, self.switch_by = float(t), float(ke), by
+        self.energy_rows = ([], [], [])  # gravity has changed: the balance starts again
         self.make_tasks()  # drops the clock
         run_file.set_attrs(self.out, t_switch=self.t_switch, ke_at_switch=self.ke_at_switch)
 
@@ -280,6 +283,17 @@ class Chute:
             self.stop("accelerating", f"steady criterion: runaway (verdict accelerating, window KE/N "
                       f"mean {c.ke.mean:.4g} > {steady.RUNAWAY_FACTOR:g} x ke_at_switch "
                       f"{self.ke_at_switch:.4g}) at t = {c.t:.6g}")
+
+    def energy_row(self, t: float, pos: np.ndarray, vel: np.ndarray, overlap: np.ndarray) -> None:
+        """yade_scripts/energy_balance.py: stop a run whose integration creates energy."""
+        tt, ee, pp = self.energy_rows
+        tt.append(float(t))
+        ee.append(energy_balance.mechanical_energy(vel, pos, overlap, self.ns.k, self.ns.theta))
+        pp.append(energy_balance.gravity_power(vel, self.ns.theta))
+        msg = energy_balance.check(tt, ee, pp, self.n_flow)
+        if msg and self.failure is None:
+            self.failure = msg
+            self.O.pause()
 
     def stop(self, verdict: str, message: str) -> None:
         self.stop_verdict = verdict
@@ -329,6 +343,7 @@ class Chute:
                 self.switch(t, ke, "ke")
             if self.switched:
                 self.steady_row(t, ke, vx)
+                self.energy_row(t, pos, vel, c["overlap"])
                 # the window may have opened at this very row: its first frame is now
                 snapshot = snapshot or self._take("snapshot", self.O.iter)
         if snapshot:
