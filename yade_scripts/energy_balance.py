@@ -9,7 +9,7 @@ clipping) of Eq. 5, which only take energy out:  ΔE = W − D with D ≥ 0.  A 
 k (an unstable divisor) makes D negative: the contacts give back more than they took.  In the
 soft stability runs (20 time units from steady states, k = 2e5 … 2e7) the stable divisors had
 ΔKE − W ≤ −0.9 W over every 5-unit window, while the unstable divisor 2 reached +7 W to +51 W,
-first above +W at t = 5 (2e5), 10 (2e6) and 12 (2e7), where the height check stopped them only at
+first above +W at t = 5 (2e5), 10 (2e6) and 12 (2e7), where the overlap or height check stopped them at
 t = 9, 18.4 and 20.15.  The check therefore stops a run whose energy, over the last WINDOW time
 units, rose by more than twice what gravity put in: gained − W > max(W, FLOOR · N · WINDOW).
 FLOOR keeps a flow at rest (W → 0) from being judged on round-off."""
