@@ -2,7 +2,12 @@
 YADE (yade_scripts/binary_collision.py: the chute's materials and engines, no gravity) for each
 k and dt divisor, pair and base contact. The errors are against the exact solution of the
 linear spring–dashpot collision (Eqs. 5, 8, 10, with YADE's tensile clipping:
-yade_scripts/contact_law.binary_collision). Deterministic: no statistical error."""
+yade_scripts/contact_law.binary_collision). Deterministic: no statistical error.
+
+e's error depends on where the contact falls between time steps, so each case is run at several
+phases (binary_collision.py --phases): the worst phase bounds one collision, and the phase mean
+of 1 − e², the energy a collision takes out, is what a flow's dissipation sees. In units of t_col
+the discrete collision is the same at every k, so the phase means agree across k."""
 from __future__ import annotations
 
 import json
@@ -10,6 +15,8 @@ import math
 import os
 import subprocess
 from typing import Sequence
+
+import numpy as np
 
 from .accuracy_maps import ROOT, pct, write_map
 from .names import k_name
@@ -19,8 +26,12 @@ SCRIPT = ROOT / "yade_scripts" / "binary_collision.py"
 BOUNDS = (1.0, 5.0)   # % of e: a default divisor's bound and the stability limit's (issue 10)
 
 
-def one(kind: str, k: float, div: float) -> dict:
-    cmd = ["yade", "-n", "-x", str(SCRIPT), "--kind", kind, "--k", repr(k), "--dt-divisor", repr(div)]
+from .accuracy_cli import BINARY_PHASES as PHASES   # one default, the CLI's
+
+
+def one(kind: str, k: float, div: float, phases: int = PHASES) -> dict:
+    cmd = ["yade", "-n", "-x", str(SCRIPT), "--kind", kind, "--k", repr(k), "--dt-divisor", repr(div),
+           "--phases", str(phases)]
     r = subprocess.run(cmd, capture_output=True, text=True, cwd=str(ROOT))
     line = next((ln for ln in r.stdout.splitlines() if ln.startswith("BUMPYCHUTE_JSON ")), None)
     if r.returncode != 0 or line is None:
@@ -32,20 +43,34 @@ def rel(a: float, b: float) -> float:
     return 100.0 * (a - b) / b if b else math.nan
 
 
-def measure(ks: Sequence[float], divisors: Sequence[float], cache: str | None = None) -> list[dict]:
-    """Every (k, contact, divisor) case; the ones already in `cache` (a JSON list) are not rerun."""
+def errors(c: dict) -> dict:
+    """The case's errors in %: e_err (the worst phase, signed), e_err_mean (of the phase-mean e),
+    diss_err (of the phase mean of 1 − e²) and t_err (of the phase-mean overlap time)."""
+    ex = c["e_analytic"]
+    e = np.asarray(c.get("phase_e", [c["e_measured"]]), dtype=float)
+    t = np.asarray(c.get("phase_t_overlap", [c["t_overlap_measured"]]), dtype=float)
+    worst = e[int(np.argmax(np.abs(e - ex)))]
+    return {"e_err": rel(float(worst), ex), "e_err_mean": rel(float(e.mean()), ex),
+            "diss_err": rel(float(np.mean(1.0 - e * e)), 1.0 - ex * ex),
+            "t_err": rel(float(t.mean()), c["t_overlap_analytic"])}
+
+
+def measure(ks: Sequence[float], divisors: Sequence[float], cache: str | None = None,
+            phases: int = PHASES) -> list[dict]:
+    """Every (k, contact, divisor) case; the ones already in `cache` (a JSON list) with the same
+    number of phases are not rerun."""
     done = {}
     if cache and os.path.exists(cache):
         with open(cache) as f:
-            done = {(c["k"], c["kind"], c["dt_divisor"]): c for c in json.load(f) if "failed" not in c}
+            done = {(c["k"], c["kind"], c["dt_divisor"], c.get("n_phases", 1)): c
+                    for c in json.load(f) if "failed" not in c}
     out = []
     for k in ks:
         for kind in ("pair", "base"):
             for div in divisors:
-                c = done.get((float(k), kind, float(div))) or one(kind, k, div)
+                c = done.get((float(k), kind, float(div), phases)) or one(kind, k, div, phases)
                 if "failed" not in c:
-                    c["e_err"] = rel(c["e_measured"], c["e_analytic"])
-                    c["t_err"] = rel(c["t_overlap_measured"], c["t_overlap_analytic"])
+                    c.update(errors(c))
                 out.append(c)
     if all("failed" in c for c in out):
         raise AnalysisError(f"every binary collision failed: {out[0]['failed']}")
@@ -68,23 +93,30 @@ def smallest_ok(cases: list[dict], bound: float) -> float | None:
 
 
 def make_map(cases: list[dict], out_dir: str, command_line: str) -> str:
-    cols = ["k [mg/d]", "contact", "divisor", "dt [√(d/g)]", "e measured", "e exact", "e error [%]",
-            "t_col error [%]"]
+    n_ph = max(int(c.get("n_phases", 1)) for c in cases)
+    cols = ["k [mg/d]", "contact", "divisor", "dt [√(d/g)]", "e exact", f"e error, worst of {n_ph} phases [%]",
+            "e error, phase mean [%]", "1 − e² error, phase mean [%]", "t_col error [%]"]
     rows = []
     for c in cases:
         if "failed" in c:
-            rows.append([k_name(c["k"]), c["kind"], f"{c['dt_divisor']:g}", None, None, None, c["failed"], None])
+            rows.append([k_name(c["k"]), c["kind"], f"{c['dt_divisor']:g}", None, None, c["failed"], None, None, None])
             continue
         rows.append([k_name(c["k"]), c["kind"], f"{c['dt_divisor']:g}", float(f"{c['dt']:.3g}"),
-                     round(c["e_measured"], 5), round(c["e_analytic"], 5), pct(c["e_err"], 3), pct(c["t_err"], 3)])
+                     round(c["e_analytic"], 5), pct(c["e_err"], 3), pct(c["e_err_mean"], 3),
+                     pct(c["diss_err"], 3), pct(c["t_err"], 3)])
     findings, limits = [], {}
     for k in sorted({c["k"] for c in cases}):
         for kind in ("pair", "base"):
             sub = [c for c in cases if c["k"] == k and c["kind"] == kind]
             lim = {b: smallest_ok(sub, b) for b in BOUNDS}
             limits[(k, kind)] = lim
-            findings.append(f"k = {k_name(k)}, {kind}: |e error| < 1 % from divisor {lim[1.0]:g} on, < 5 % from "
-                            f"{lim[5.0]:g} on" if lim[1.0] and lim[5.0] else f"k = {k_name(k)}, {kind}: limits {lim}")
+            findings.append(f"k = {k_name(k)}, {kind}: |e error| < 1 % in every phase from divisor {lim[1.0]:g} on, "
+                            f"< 5 % from {lim[5.0]:g} on" if lim[1.0] and lim[5.0]
+                            else f"k = {k_name(k)}, {kind}: limits {lim}")
+            ok = sorted((c for c in sub if "failed" not in c and c["dt_divisor"] >= 5), key=lambda c: c["dt_divisor"])
+            if ok and n_ph > 1:
+                findings.append(f"k = {k_name(k)}, {kind}: phase-mean error of 1 − e² (the energy a collision takes "
+                                "out) " + ", ".join(f"{c['diss_err']:+.2f} % at {c['dt_divisor']:g}" for c in ok))
     worst1 = max((v[1.0] or math.inf) for v in limits.values())
     worst5 = max((v[5.0] or math.inf) for v in limits.values())
     ok70 = all(abs(c["e_err"]) < BOUNDS[0] for c in cases if "failed" not in c and c["dt_divisor"] == 70)
@@ -111,15 +143,15 @@ def figure(cases: list[dict], out_dir: str) -> str:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
+    fig, (a1, a3, a2) = plt.subplots(1, 3, figsize=(15, 4))
     ok = [c for c in cases if "failed" not in c]
     for k in sorted({c["k"] for c in ok}):
         for kind, ls in (("pair", "-"), ("base", "--")):
             sub = sorted((c for c in ok if c["k"] == k and c["kind"] == kind), key=lambda c: c["dt_divisor"])
             d = [c["dt_divisor"] for c in sub]
-            a1.plot(d, [max(abs(c["e_err"]), 1e-6) for c in sub], "o" + ls, ms=4, label=f"k={k:g} {kind}")
-            a2.plot(d, [max(abs(c["t_err"]), 1e-6) for c in sub], "o" + ls, ms=4, label=f"k={k:g} {kind}")
-    for ax, what in ((a1, "|e error|"), (a2, "|t_col error|")):
+            for ax, key in ((a1, "e_err"), (a3, "diss_err"), (a2, "t_err")):
+                ax.plot(d, [max(abs(c[key]), 1e-6) for c in sub], "o" + ls, ms=4, label=f"k={k:g} {kind}")
+    for ax, what in ((a1, "|e error|, worst phase"), (a3, "|1 − e² error|, phase mean"), (a2, "|t_col error|")):
         for b in BOUNDS:
             ax.axhline(b, color="k", ls=":", lw=0.7)
         ax.axvline(70, color="0.5", lw=0.7)

@@ -11,6 +11,7 @@ import sys
 
 from .errors import AnalysisError
 
+BINARY_PHASES = 256  # analysis/accuracy_binary.py: collisions per case
 # yade_scripts/run_options.py's DEFAULT_DT_DIVISOR (tests/test_accuracy_soft_dt_summary.py keeps them equal)
 DEFAULT_DT_DIVISOR = 15.0
 UNITS = "Units m = d = g = 1: times in √(d/g), k in mg/d, angles in degrees."
@@ -78,6 +79,8 @@ def add_parser(sub) -> None:
     bc.add_argument("--k", type=_positive, nargs="+", default=[2e5, 2e6, 2e7], help="stiffnesses, mg/d")
     bc.add_argument("--divisors", type=_positive, nargs="+",
                     default=[2, 3, 5, 7, 10, 15, 20, 35, 70, 140], help="dt divisors")
+    bc.add_argument("--phases", type=int, default=BINARY_PHASES, help="collisions per case, the contact moved "
+                    f"by 1/phases of a time step each: e's error depends on that phase [{BINARY_PHASES}]")
     bc.add_argument("-o", "--output", required=True, help="map directory")
 
     ds = ms.add_parser("dem-stability", help="soft spheres: lower the divisor until the chute is unstable",
@@ -191,7 +194,9 @@ def run(args: argparse.Namespace) -> int:
         path = m.make_summary(args.maps, out, cmd, args.default_divisor)
     elif args.map == "binary":
         from . import accuracy_binary as m
-        rows = m.measure(sorted(args.k), sorted(args.divisors), os.path.join(runs, "binary_cases.json"))
+        if args.phases < 1:
+            raise AnalysisError(f"--phases must be >= 1, got {args.phases}")
+        rows = m.measure(sorted(args.k), sorted(args.divisors), os.path.join(runs, "binary_cases.json"), args.phases)
         path = m.make_map(rows, out, cmd)
     elif args.map == "dem-stability":
         from . import accuracy_dem_stability as m

@@ -1,5 +1,6 @@
 """The binary-collision map (analysis/accuracy_binary.py): the divisor limits from synthetic
 cases, and one real YADE collision at a good and at a bad time step."""
+import numpy as np
 import pytest
 
 from analysis import accuracy_binary as b
@@ -24,7 +25,24 @@ def test_a_failed_case_stops_the_limit():
 
 @pytest.mark.skipif(yade_missing(), reason="yade not installed")
 def test_real_collisions_good_and_bad_time_step():
-    good = b.one("pair", 2e5, 70.0)
-    bad = b.one("pair", 2e5, 3.0)
+    good = b.one("pair", 2e5, 70.0, phases=4)
+    bad = b.one("pair", 2e5, 3.0, phases=4)
     assert abs(b.rel(good["e_measured"], good["e_analytic"])) < 1.0
     assert abs(b.rel(bad["e_measured"], bad["e_analytic"])) > 5.0
+    assert good["n_phases"] == 4 and len(good["phase_e"]) == 4 and good["phase_e"][0] == good["e_measured"]
+    # the phases differ (the contact falls elsewhere between steps), the worst bounds them all
+    g = b.errors(good)
+    assert len(set(good["phase_e"])) == 4 and abs(g["e_err"]) >= abs(g["e_err_mean"]) and abs(g["e_err"]) < 1.0
+
+
+def test_errors_worst_phase_mean_and_dissipation():
+    c = {"e_analytic": 0.9, "phase_e": [0.9 * 1.01, 0.9 * 0.99, 0.9 * 0.995, 0.9], "e_measured": 0.9 * 1.01,
+         "phase_t_overlap": [1.0, 1.0, 0.98, 1.02], "t_overlap_measured": 1.0, "t_overlap_analytic": 1.0}
+    r = b.errors(c)
+    assert r["e_err"] == pytest.approx(1.0) and r["e_err_mean"] == pytest.approx(-0.125)
+    e = 0.9 * np.array([1.01, 0.99, 0.995, 1.0])
+    assert r["diss_err"] == pytest.approx(100 * (np.mean(1 - e * e) / (1 - 0.81) - 1))
+    assert r["t_err"] == pytest.approx(0.0, abs=1e-12)
+    # a case from before the phases (one collision) still works
+    old = {"e_analytic": 0.9, "e_measured": 0.909, "t_overlap_measured": 1.0, "t_overlap_analytic": 1.0}
+    assert b.errors(old)["e_err"] == pytest.approx(1.0) == b.errors(old)["e_err_mean"]

@@ -10,9 +10,9 @@ pytestmark = needs_yade
 TOL = 5e-3  # the 0.5 %
 
 
-def collide(kind, k, divisor=70):
+def collide(kind, k, divisor=70, phases=16):
     r = run_yade(YADE_SCRIPTS / "binary_collision.py",
-                 ["--kind", kind, "--k", str(k), "--dt-divisor", str(divisor)], timeout=120)
+                 ["--kind", kind, "--k", str(k), "--dt-divisor", str(divisor), "--phases", str(phases)], timeout=120)
     assert r.returncode == 0, r.stderr
     line = next(l for l in r.stdout.splitlines() if l.startswith("BUMPYCHUTE_JSON "))
     return json.loads(line.split(" ", 1)[1])
@@ -33,5 +33,10 @@ def test_collision_matches_clipped_eq5(kind, k):
     assert abs(c["t_force_measured"] - c["t_force_analytic"]) <= 1.5 * c["dt"]
     # smooth spheres: the tangential velocity is untouched
     assert c["tangential_change"] < 1e-9
-    # clipping is visible: the measurement resolves clipped from unclipped e
-    assert abs(c["e_measured"] - c["e_analytic"]) < abs(c["e_measured"] - c["e_unclipped"])
+    # clipping is visible: the phase-mean e (one collision's e depends on where the contact falls
+    # between steps, by up to ±0.15 % at divisor 70) resolves clipped from unclipped e
+    e = sum(c["phase_e"]) / len(c["phase_e"])
+    assert len(c["phase_e"]) == 16 and abs(e - c["e_analytic"]) < abs(e - c["e_unclipped"])
+    # in units of t_col the discrete collision is the same at every k
+    if k == 2e6:
+        assert c["phase_e"] == pytest.approx(collide(kind, 2e5)["phase_e"], rel=1e-9)

@@ -7,6 +7,11 @@ Measures: e = |normal relative speed after| / |before| (exact: no force outside 
 overlap duration (distance crossing d = 1 interpolated between steps: free flight is linear),
 the force-carrying duration (steps with non-zero normal force, resolution dt), and the
 interaction's phys.kn and phys.cn.  Units m = d = g = 1.
+
+With --phases P the collision is repeated P times in one process, the contact moved by i/P of a
+time step (the initial gap grows by (i + ½)/P · v0 · dt): e's error depends on where the contact falls
+between steps, and a flow samples every phase, so the phase mean is what its dissipation sees.
+The spheres start GAP = 0.1 t_col of flight apart. The top-level fields are phase 0's; phase_e and phase_t_overlap list every phase's.
 """
 import argparse
 import json
@@ -31,16 +36,37 @@ def main(argv) -> int:
     p.add_argument("--e", type=float, default=0.9, help="pair restitution (sets gamma, Eq. 10)")
     p.add_argument("--dt-divisor", type=float, default=70.0, help="dt = t_col/divisor (Eq. 8)")
     p.add_argument("--v0", type=float, default=1.0, help="approach speed, sqrt(gd)")
+    p.add_argument("--phases", type=int, default=1, help="collisions, the contact moved by 1/phases of a "
+                   "time step each [1]")
     a = p.parse_args(argv)
+    if a.phases < 1:
+        p.error(f"--phases must be >= 1, got {a.phases}")
 
-    import yade_scene
-    from yade.wrapper import Omega, PyRunner
+    from yade.wrapper import Omega
     O = Omega()
     gamma = contact_law.gamma_from_e(a.k, a.e)
     dt = contact_law.t_col(a.k, gamma) / a.dt_divisor
+    gap0 = GAP * a.v0 * contact_law.t_col(a.k, gamma)
+    runs = []
+    for i in range(a.phases):
+        O.reset()
+        runs.append(collide(O, a, gamma, dt, gap0 + (i + 0.5) / a.phases * a.v0 * dt))   # mid-phase: no knife edge
+    out = runs[0]
+    out.update(n_phases=a.phases, phase_e=[r["e_measured"] for r in runs],
+               phase_t_overlap=[r["t_overlap_measured"] for r in runs])
+    sys.stdout.write("BUMPYCHUTE_JSON " + json.dumps(out) + "\n")
+    return 0
+
+
+GAP = 0.1   # flight before the contact, in t_col (the initial surface gap is GAP · v0 · t_col)
+
+
+def collide(O, a, gamma: float, dt: float, gap: float) -> dict:
+    """One collision from a fresh scene; the measured and analytic values (module docstring)."""
+    import yade_scene
+    from yade.wrapper import PyRunner
     flow_mat, base_mat = yade_scene.materials(O, a.k, gamma)
     n = np.array([1.0, 2.0, 0.5]) / np.linalg.norm([1.0, 2.0, 0.5])  # oblique: not axis-bound
-    gap = 0.02
     tang = np.cross(n, [0.0, 0.0, 1.0]); tang /= np.linalg.norm(tang)
     if a.kind == "pair":
         x = [-0.5 * (1 + gap) * n, 0.5 * (1 + gap) * n]
@@ -102,8 +128,7 @@ def main(argv) -> int:
             np.array(O.bodies[idb].state.vel) - np.dot(np.array(O.bodies[idb].state.vel), n) * n
             - (0.3 * tang if a.kind == "pair" else 0.0))),
     }
-    sys.stdout.write("BUMPYCHUTE_JSON " + json.dumps(out) + "\n")
-    return 0
+    return out
 
 
 sys.exit(main(sys.argv[1:]))
