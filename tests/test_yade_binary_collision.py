@@ -40,3 +40,12 @@ def test_collision_matches_clipped_eq5(kind, k):
     # in units of t_col the discrete collision is the same at every k
     if k == 2e6:
         assert c["phase_e"] == pytest.approx(collide(kind, 2e5)["phase_e"], rel=1e-9)
+
+
+def test_every_phase_times_the_overlap_alike():
+    """The contact time is interpolated from free flight on both sides: at a coarse step (divisor
+    10, 8 phases) every phase must still see the same overlap duration, and e must differ."""
+    c = collide("pair", 2e5, divisor=10, phases=8)
+    t = [x / c["t_overlap_analytic"] - 1 for x in c["phase_t_overlap"]]
+    assert max(t) - min(t) < 2e-3 and all(-0.015 < x < 0 for x in t)
+    assert len(set(c["phase_e"])) == 8

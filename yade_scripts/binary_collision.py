@@ -11,7 +11,7 @@ interaction's phys.kn and phys.cn.  Units m = d = g = 1.
 With --phases P the collision is repeated P times in one process, the contact moved by i/P of a
 time step (the initial gap grows by (i + ½)/P · v0 · dt): e's error depends on where the contact falls
 between steps, and a flow samples every phase, so the phase mean is what its dissipation sees.
-The spheres start GAP = 0.1 t_col of flight apart. The top-level fields are phase 0's; phase_e and phase_t_overlap list every phase's.
+The spheres start 0.1 t_col + 3 dt of flight apart. The top-level fields are phase 0's; phase_e and phase_t_overlap list every phase's.
 """
 import argparse
 import json
@@ -46,7 +46,8 @@ def main(argv) -> int:
     O = Omega()
     gamma = contact_law.gamma_from_e(a.k, a.e)
     dt = contact_law.t_col(a.k, gamma) / a.dt_divisor
-    gap0 = GAP * a.v0 * contact_law.t_col(a.k, gamma)
+    # the recorder's first row comes after two steps: the spheres must meet later than that
+    gap0 = a.v0 * (GAP * contact_law.t_col(a.k, gamma) + 3 * dt)
     runs = []
     for i in range(a.phases):
         O.reset()
@@ -58,7 +59,7 @@ def main(argv) -> int:
     return 0
 
 
-GAP = 0.1   # flight before the contact, in t_col (the initial surface gap is GAP · v0 · t_col)
+GAP = 0.1   # flight before the contact, in t_col, plus 3 steps (the initial gap is v0 times that)
 
 
 def collide(O, a, gamma: float, dt: float, gap: float) -> dict:
@@ -110,6 +111,8 @@ def collide(O, a, gamma: float, dt: float, gap: float) -> dict:
     t, d, f = np.array(rec["t"]), np.array(rec["dist"]), np.array(rec["force"])
     inside = np.flatnonzero(d < 1.0)
     i0, i1 = inside[0], inside[-1]
+    if i0 == 0 or i1 + 1 >= d.size:
+        raise RuntimeError("the overlap starts before the first recorded step or ends after the last")
     # distance crosses 1 linearly in free flight: interpolate the entry and exit times
     t_in = t[i0 - 1] + (d[i0 - 1] - 1.0) / (d[i0 - 1] - d[i0]) * (t[i0] - t[i0 - 1])
     t_out = t[i1] + (1.0 - d[i1]) / (d[i1 + 1] - d[i1]) * (t[i1 + 1] - t[i1])
