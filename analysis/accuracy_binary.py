@@ -26,7 +26,7 @@ SCRIPT = ROOT / "yade_scripts" / "binary_collision.py"
 BOUNDS = (1.0, 5.0)   # % of e: a default divisor's bound and the stability limit's (issue 10)
 
 
-from .accuracy_cli import BINARY_PHASES as PHASES   # one default, the CLI's
+from .accuracy_cli import BINARY_PHASES as PHASES, DEFAULT_DT_DIVISOR   # one default each, the CLI's
 
 
 def one(kind: str, k: float, div: float, phases: int = PHASES) -> dict:
@@ -119,7 +119,8 @@ def make_map(cases: list[dict], out_dir: str, command_line: str) -> str:
                                 "out) " + ", ".join(f"{c['diss_err']:+.2f} % at {c['dt_divisor']:g}" for c in ok))
     worst1 = max((v[1.0] or math.inf) for v in limits.values())
     worst5 = max((v[5.0] or math.inf) for v in limits.values())
-    ok70 = all(abs(c["e_err"]) < BOUNDS[0] for c in cases if "failed" not in c and c["dt_divisor"] == 70)
+    at_default = [c for c in cases if "failed" not in c and c["dt_divisor"] == DEFAULT_DT_DIVISOR]
+    ok_default = bool(at_default) and all(abs(c["e_err"]) < BOUNDS[0] for c in at_default)
     good = [c for c in cases if "failed" not in c and c["dt_divisor"] >= 10]
     if good:
         # the contact time's error is systematic, about −c/divisor; e's depends on where the
@@ -128,8 +129,11 @@ def make_map(cases: list[dict], out_dir: str, command_line: str) -> str:
         findings.append(f"t_col error ≈ −{cfit:.2g} % / divisor at every k (divisors ≥ 10); the e error is not "
                         "monotone in the divisor: it depends on where the contact falls between time steps")
     choice = (f"divisor ≥ {worst1:g} keeps |e error| under 1 % at every k measured, for pair and base contacts "
-              f"(under 5 %: ≥ {worst5:g})" + ("; the default 70 is within it" if ok70 else
-                                                "; the default 70 is NOT within it"))
+              f"(under 5 %: ≥ {worst5:g}); the default {DEFAULT_DT_DIVISOR:g} is "
+              + ("within it" if ok_default else "NOT within it" if at_default else "not measured")
+              + ("" if not at_default else
+                 f" (worst phase {max(abs(c['e_err']) for c in at_default):.2f} %; phase-mean error of 1 − e² "
+                 f"{min(c['diss_err'] for c in at_default):+.2f} … {max(c['diss_err'] for c in at_default):+.2f} %)"))
     fig = figure(cases, out_dir)
     return write_map(out_dir, {
         "map": "binary", "title": "Soft spheres: one binary collision against the time-step divisor",
@@ -154,9 +158,10 @@ def figure(cases: list[dict], out_dir: str) -> str:
     for ax, what in ((a1, "|e error|, worst phase"), (a3, "|1 − e² error|, phase mean"), (a2, "|t_col error|")):
         for b in BOUNDS:
             ax.axhline(b, color="k", ls=":", lw=0.7)
-        ax.axvline(70, color="0.5", lw=0.7)
+        ax.axvline(DEFAULT_DT_DIVISOR, color="0.5", lw=0.7)
         ax.set_xscale("log"); ax.set_yscale("log")
-        ax.set_xlabel("dt divisor (dt = t_col / divisor; grey: default 70)"); ax.set_ylabel(f"{what}  [%]")
+        ax.set_xlabel(f"dt divisor (dt = t_col / divisor; grey: default {DEFAULT_DT_DIVISOR:g})")
+        ax.set_ylabel(f"{what}  [%]")
         ax.legend(fontsize=6)
     fig.tight_layout()
     name = "binary.png"
