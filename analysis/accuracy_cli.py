@@ -9,6 +9,7 @@ import os
 import shlex
 import sys
 
+from .accuracy_maps import read_map
 from .errors import AnalysisError
 
 BINARY_PHASES = 256  # analysis/accuracy_binary.py: collisions per case
@@ -116,6 +117,8 @@ def add_parser(sub) -> None:
     ss.add_argument("maps", nargs="+", help="soft_dt_k<k>.json map files, one per k")
     ss.add_argument("--default-divisor", type=_positive, default=DEFAULT_DT_DIVISOR,
                     help=f"the divisor chute.py uses by default, to check against the maps [{DEFAULT_DT_DIVISOR:g}]")
+    ss.add_argument("--binary", metavar="BINARY_JSON", default=None, help="the binary-collision map (accuracy "
+                    "binary): add its deterministic errors at the default, the chosen and the reference divisor")
     ss.add_argument("-o", "--output", required=True, help="map directory")
 
     st = ms.add_parser("stiffness", help="soft spheres against hard: error and N_c against k (map 2)",
@@ -190,8 +193,10 @@ def run(args: argparse.Namespace) -> int:
         path = m.make_map(ps, out, cmd, args.init, args.theta, args.k, calib, where)
     elif args.map == "soft-dt-summary":
         from . import accuracy_soft_dt_summary as m
+        if args.binary:   # read first: a bad file fails before the map directory is made
+            m.binary_finding(read_map(args.binary), args.binary, [args.default_divisor])
         os.makedirs(out, exist_ok=True)
-        path = m.make_summary(args.maps, out, cmd, args.default_divisor)
+        path = m.make_summary(args.maps, out, cmd, args.default_divisor, args.binary)
     elif args.map == "binary":
         from . import accuracy_binary as m
         if args.phases < 1:

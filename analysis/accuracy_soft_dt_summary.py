@@ -86,7 +86,31 @@ def _at(m: KMap, div: float) -> Point | None:
     return next((p for p in m.points if p.divisor == div), None)
 
 
-def make_summary(paths: Sequence[str], out_dir: str, command_line: str, current: float) -> str:
+def binary_finding(m: dict, path: str, divisors: Sequence[float]) -> str:
+    """One line from the binary-collision map (accuracy_binary, deterministic): at each divisor,
+    the worst phase's e error and the phase-mean error of 1 − e², over its k and contacts."""
+    cols = m.get("columns", [])
+    try:
+        idv = cols.index("divisor")
+        iw = next(i for i, c in enumerate(cols) if c.startswith("e error, worst"))
+        idi = cols.index("1 − e² error, phase mean [%]")
+    except (ValueError, StopIteration):
+        raise AnalysisError(f"--binary {path}: not a phase-resolved binary-collision map") from None
+    parts = []
+    for d in divisors:
+        rows = [r for r in m["rows"] if _number(r[idv]) == d and math.isfinite(_number(r[idi]))]
+        if rows:
+            w = max(abs(_number(r[iw])) for r in rows)
+            lo, hi = min(_number(r[idi]) for r in rows), max(_number(r[idi]) for r in rows)
+            parts.append(f"divisor {d:g}: 1 − e² {lo:+.2f} … {hi:+.2f} %, worst single e {w:.2f} %")
+    if not parts:
+        return f"the binary-collision map {os.path.basename(path)} has none of these divisors"
+    return ("binary collisions (deterministic, every k and contact; the phase mean of 1 − e² is the time-step "
+            "error of a flow's dissipation): " + "; ".join(parts))
+
+
+def make_summary(paths: Sequence[str], out_dir: str, command_line: str, current: float,
+                 binary: str | None = None) -> str:
     maps = sorted((parse(read_map(p), p) for p in paths), key=lambda m: m.k)
     if not maps:
         raise AnalysisError("no soft time-step maps given")
@@ -113,6 +137,9 @@ def make_summary(paths: Sequence[str], out_dir: str, command_line: str, current:
         verdict = ("support" if d <= current else "do not support")
         findings.insert(0, f"the maps of k = {', '.join(k_name(m.k) for m in maps)} {verdict} the default divisor {current:g} "
                         f"(run_options.DEFAULT_DT_DIVISOR); the cheapest divisor they all accept is {d:g}")
+    if binary:
+        shown = sorted({current} | ({d} if d is not None else set()) | {maps[0].ref_divisor})
+        findings.append(binary_finding(read_map(binary), binary, shown))
     fig = figure(maps, out_dir, current)
     return write_map(out_dir, {
         "map": "soft_dt_summary",

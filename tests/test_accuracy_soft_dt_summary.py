@@ -79,3 +79,44 @@ def test_cli_refuses_a_missing_map(tmp_path):
     r = subprocess.run([sys.executable, "-m", "analysis", "accuracy", "soft-dt-summary", str(tmp_path / "no.json"),
                         "-o", str(tmp_path)], capture_output=True, text=True)
     assert r.returncode != 0 and "no such map file" in r.stderr
+
+
+def _binary_map(tmp_path):
+    """A binary-collision map written by accuracy_binary.make_map itself (its column names are the
+    contract the summary reads): two phases per case, e off by ±x % at divisor d."""
+    from analysis import accuracy_binary
+    cases = []
+    for kind in ("pair", "base"):
+        for d, x in ((15, 1.0), (70, 0.2), (140, 0.1)):
+            ex = 0.9
+            c = {"kind": kind, "k": 2e5, "dt_divisor": float(d), "dt": 1e-4, "e_analytic": ex,
+                 "phase_e": [ex * (1 + x / 100), ex * (1 - x / 200)], "e_measured": ex * (1 + x / 100),
+                 "phase_t_overlap": [1.0, 1.0], "t_overlap_measured": 1.0, "t_overlap_analytic": 1.0,
+                 "n_phases": 2}
+            c.update(accuracy_binary.errors(c))
+            cases.append(c)
+    d = tmp_path / "bin"
+    d.mkdir()
+    return accuracy_binary.make_map(cases, str(d), "cmd"), cases
+
+
+def test_the_binary_map_adds_its_deterministic_errors_at_the_divisors_that_matter(tmp_path):
+    binary, cases = _binary_map(tmp_path)
+    a = soft_dt_map(tmp_path, "2e7", {15: (3.0, 0.5), 70: (0.1, 0.5)}, 70)
+    out = tmp_path / "sum"
+    out.mkdir()
+    m = json.loads(open(make_summary([a], str(out), "cmd", 15.0, binary)).read())
+    line = next(f for f in m["findings"] if f.startswith("binary collisions"))
+    at15 = [c["diss_err"] for c in cases if c["dt_divisor"] == 15]
+    assert f"divisor 15: 1 − e² {min(at15):+.2f} … {max(at15):+.2f} %, worst single e 1.00 %" in line
+    assert "divisor 70:" in line and "divisor 140:" in line
+    # the rule's own verdict is untouched by it
+    assert m["chosen_divisor"] == 70 and any("do not support the default divisor 15" in f for f in m["findings"])
+
+
+def test_the_cli_refuses_a_binary_file_that_is_not_one(tmp_path):
+    a = soft_dt_map(tmp_path, "2e5", {15: (0.4, 1.0)}, 15)
+    out = tmp_path / "sum"
+    r = subprocess.run([sys.executable, "-m", "analysis", "accuracy", "soft-dt-summary", a, "--binary", a,
+                        "-o", str(out)], capture_output=True, text=True)
+    assert r.returncode == 2 and "not a phase-resolved binary-collision map" in r.stderr and not out.exists()

@@ -55,7 +55,7 @@ wait "$soft_pid" || { cat "$OUT/lane_soft.log" >&2; exit 1; }
 say "soft time-step map, k = 2e5 (its errors calibrated by the averaging map's block layout ratio)"
 $PY -m analysis accuracy soft-dt --init "$START/soft_k2e5.h5" --theta "$THETA" --k 2e5 \
     --block-calibration "$OUT/averaging.json" -o "$OUT"
-$PY -m analysis accuracy soft-dt-summary "$OUT/soft_dt_k2e5.json" -o "$OUT"
+$PY -m analysis accuracy soft-dt-summary "$OUT/soft_dt_k2e5.json" --binary "$OUT/binary.json" -o "$OUT"
 
 # 3. stiffness at THETA: k = 2e4 (one warm start) and k = 2e5 (the time-step map's divisor-70 run)
 SOFT2E4=$OUT/runs/stiffness_k2e4.h5
