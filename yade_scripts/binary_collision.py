@@ -106,7 +106,8 @@ def collide(O, a, gamma: float, dt: float, gap: float) -> dict:
 
     u_before = rel_normal_speed()
     n_steps = int(math.ceil((gap / a.v0 + 3 * contact_law.t_col(a.k, gamma)) / dt))
-    O.run(n_steps, True)
+    for _ in range(n_steps):   # O.step() is synchronous: O.run(n, True) waits ~40 ms for its thread, per collision
+        O.step()
     u_after = rel_normal_speed()
     t, d, f = np.array(rec["t"]), np.array(rec["dist"]), np.array(rec["force"])
     inside = np.flatnonzero(d < 1.0)
