@@ -11,7 +11,7 @@ from contract.profile_file import Profile
 
 from .accuracy_maps import (CHUTE, ERROR_DEFINITION, QUANTITIES, bulk_errors, layout, load, pct, run_once,
                             soft_profile, write_map)
-from .block_calibration import describe, factors, scaled
+from .block_calibration import describe, factors
 from .names import k_name
 from .timeseries import run_verdict
 from .window_runs import _attrs as run_attrs
@@ -81,7 +81,8 @@ def make_map(ps: dict[float, Profile], out_dir: str, command_line: str, init: st
     raw = {d: bulk_errors(p, ref) for d, p in ps.items() if d != ref_div}
     n, blk = layout(ref)
     f = factors(calibration, n, blk) if calibration else None
-    errs = {d: scaled(e, f) for d, e in raw.items()} if f else raw
+    # every run has the reference's layout: the same ratios on both sides of each difference
+    errs = {d: bulk_errors(p, ref, fa=f, fb=f) for d, p in ps.items() if d != ref_div} if f else raw
     c_ref = cost(ref)
     cols = (["divisor", "window check", "KE/N (window)", "wall per τ [s]", "cost / cost(ref)"]
             + [f"{q} RMS (stat) [%]" for q in QUANTITIES] + [f"{q} max [%]" for q in ("vx", "T")])

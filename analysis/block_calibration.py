@@ -22,7 +22,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .accuracy_maps import QUANTITIES, BulkError, read_map
+from .accuracy_maps import QUANTITIES, read_map
 from .errors import AnalysisError
 
 # the layouts the project's windows use: soft maps 5 × 20 and 5 × 40, and two for comparison
@@ -72,12 +72,6 @@ def factors(calibration: Sequence[Mapping[str, Any]], n_blocks: int, block: floa
             r = {q: float(v) for q, v in c["ratio"].items() if v is not None and math.isfinite(float(v))}
             return r or None
     return None
-
-
-def scaled(errs: Mapping[str, BulkError], f: Mapping[str, float]) -> dict[str, BulkError]:
-    """The bulk errors with their statistical error times the layout's ratio (quantities the
-    calibration lacks keep theirs)."""
-    return {q: BulkError(e.rms, e.max, e.stat * f.get(q, 1.0)) for q, e in errs.items()}
 
 
 def read_calibration(path: str) -> tuple[list[dict[str, Any]], str]:

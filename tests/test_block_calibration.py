@@ -7,9 +7,8 @@ import numpy as np
 import pytest
 
 from analysis import accuracy_soft_dt
-from analysis.accuracy_maps import BulkError, read_map, write_map
-from analysis.block_calibration import (MIN_WINDOWS, calibrate, error_ratio, factors, read_calibration,
-                                        scaled)
+from analysis.accuracy_maps import read_map, write_map
+from analysis.block_calibration import MIN_WINDOWS, calibrate, error_ratio, factors, read_calibration
 from analysis.errors import AnalysisError
 from contract.profile_file import Profile, ProfileGroup
 
@@ -76,13 +75,6 @@ def test_calibrate_keeps_only_layouts_with_enough_windows():
     assert c[0]["windows"] == 50 >= MIN_WINDOWS
     assert set(c[0]["ratio"]) == {"vx", "T"}
     assert factors(c, 5, 20.0) == c[0]["ratio"] and factors(c, 5, 40.0) is None
-
-
-def test_scaled_multiplies_only_the_statistical_error():
-    e = {"vx": BulkError(2.5, 3.0, 1.0), "P": BulkError(2.5, 3.0, 1.0)}
-    s = scaled(e, {"vx": 1.5})
-    assert s["vx"] == BulkError(2.5, 3.0, 1.5) and s["P"] == e["P"]
-    assert e["vx"].resolved and not s["vx"].resolved
 
 
 def _averaging_map(tmp_path, calib):
