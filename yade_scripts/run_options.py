@@ -24,9 +24,11 @@ PROG = "chute.py"
 # verletDist (in d) chosen by measurement on the 972-sphere chute at k = 2e6: see bench_soft.py.
 DEFAULT_VERLET_DIST = 0.1
 # dt = t_col / DEFAULT_DT_DIVISOR. Chosen from the accuracy maps (python -m analysis accuracy binary
-# and soft-dt, README "Accuracy and stability"): at 15 a binary collision's e is within 0.45 % and
-# its contact time within 0.54 % of the exact Eq. 5 collision at k = 2e5, 2e6, 2e7, and the chute's
-# bulk profiles at k = 2e5 agree with divisor 140 within their statistical error. The paper: 70.
+# and soft-dt, README "Accuracy and stability"): at 15, averaged over where the contact falls between
+# steps, a binary collision's 1 - e^2 is within 0.2 % and its contact time within 0.54 % of the
+# exact Eq. 5 collision at every k (the worst single phase's e is off by 1.22 %; every phase is
+# within 1 % from divisor 20), and the chute's bulk profiles at k = 2e5 agree with divisor 140
+# within their statistical error. The paper: 70.
 DEFAULT_DT_DIVISOR = 15.0
 # defaults of the options whose explicit use is checked (docs/data-format.md section 4):
 # their argparse default is None, resolved in validate()
@@ -129,8 +131,9 @@ def build_parser() -> argparse.ArgumentParser:
     a("--k", type=float, default=2e6, help="normal stiffness, mg/d")
     a("--dt-divisor", type=float, default=DEFAULT_DT_DIVISOR, help="dt = t_col / divisor (t_col from Eq. 8); "
       ">= 5 (below, one binary collision's e is off by more than 5 %%). The paper uses 70; the default 15 "
-      "is the accuracy maps' choice: a binary collision's e within 0.45 %% and t_col within 0.55 %% at k = 2e5 ... 2e7, chute "
-      "profiles within their statistical error of divisor 140, at 70/15 = 4.7x less cost (README)")
+      "is the accuracy maps' choice: a binary collision's 1 - e^2 within 0.2 %% and t_col within 0.55 %% on average over "
+      "the step phase at k = 2e5 ... 2e7 (every phase's e within 1 %% needs >= 20), chute profiles within their "
+      "statistical error of divisor 140, at 70/15 = 4.7x less cost (README)")
     a("--allow-unstable-dt", action="store_true", help="stress tests only: accept a --dt-divisor in "
       "(0, 5), where the integration of a contact becomes inaccurate and then unstable (python -m "
       "analysis accuracy dem-stability); the run's health checks still stop it")
