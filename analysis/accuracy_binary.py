@@ -18,15 +18,13 @@ from typing import Sequence
 
 import numpy as np
 
-from .accuracy_maps import ROOT, pct, write_map
+from .accuracy_maps import DEFAULT_DT_DIVISOR, ROOT, pct, write_map
 from .names import k_name
 from .errors import AnalysisError
 
 SCRIPT = ROOT / "yade_scripts" / "binary_collision.py"
 BOUNDS = (1.0, 5.0)   # % of e: a default divisor's bound and the stability limit's (issue 10)
-
-
-from .accuracy_cli import BINARY_PHASES as PHASES, DEFAULT_DT_DIVISOR   # one default each, the CLI's
+PHASES = 256          # collisions per case, the contact moved by 1/PHASES of a step each
 
 
 def one(kind: str, k: float, div: float, phases: int = PHASES) -> dict:

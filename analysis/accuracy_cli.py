@@ -9,12 +9,10 @@ import os
 import shlex
 import sys
 
-from .accuracy_maps import read_map
+from .accuracy_binary import PHASES as BINARY_PHASES
+from .accuracy_maps import DEFAULT_DT_DIVISOR, read_map
 from .errors import AnalysisError
 
-BINARY_PHASES = 256  # analysis/accuracy_binary.py: collisions per case
-# yade_scripts/run_options.py's DEFAULT_DT_DIVISOR (tests/test_accuracy_soft_dt_summary.py keeps them equal)
-DEFAULT_DT_DIVISOR = 15.0
 UNITS = "Units m = d = g = 1: times in √(d/g), k in mg/d, angles in degrees."
 
 

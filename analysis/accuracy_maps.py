@@ -26,6 +26,9 @@ from .window_runs import finished
 ROOT = Path(__file__).resolve().parents[1]
 EDCHUTE = ROOT / "ed_c" / "edchute"
 CHUTE = ROOT / "yade_scripts" / "chute.py"
+# chute.py's default dt divisor, which the maps judge (yade_scripts/run_options.py's
+# DEFAULT_DT_DIVISOR; tests/test_accuracy_soft_dt_summary.py keeps them equal)
+DEFAULT_DT_DIVISOR = 15.0
 # the quantities: v_x, T, ν, P and Γ (analysis/compare.py's bulk, coarse 1 d strips)
 QUANTITIES = ("vx", "T", "nu", "P", "Gamma")
 ERROR_DEFINITION = ("bulk RMS and max relative deviation (analysis/compare.py: strips with 2 ≤ y ≤ h − 2, "

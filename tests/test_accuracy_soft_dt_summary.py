@@ -6,7 +6,7 @@ import sys
 import pytest
 
 import run_options
-from analysis import accuracy_cli
+from analysis import accuracy_cli, accuracy_maps
 from analysis.accuracy_maps import QUANTITIES, write_map
 from analysis.accuracy_soft_dt_summary import default_divisor, make_summary, parse
 from analysis.errors import AnalysisError
@@ -72,7 +72,8 @@ def test_other_maps_and_duplicates_are_refused(tmp_path):
 
 
 def test_cli_default_divisor_is_chute_py_s():
-    assert accuracy_cli.DEFAULT_DT_DIVISOR == run_options.DEFAULT_DT_DIVISOR
+    assert accuracy_maps.DEFAULT_DT_DIVISOR == run_options.DEFAULT_DT_DIVISOR
+    assert accuracy_cli.DEFAULT_DT_DIVISOR == run_options.DEFAULT_DT_DIVISOR  # the CLI's default is the maps'
 
 
 def test_cli_refuses_a_missing_map(tmp_path):
