@@ -27,8 +27,9 @@ DEFAULT_VERLET_DIST = 0.1
 # and soft-dt, README "Accuracy and stability"): at 15, averaged over where the contact falls between
 # steps, a binary collision's 1 - e^2 is within 0.2 % and its contact time within 0.54 % of the
 # exact Eq. 5 collision at every k (the worst single phase's e is off by 1.22 %; every phase is
-# within 1 % from divisor 20), and the chute's bulk profiles at k = 2e5 agree with divisor 140
-# within their statistical error. The paper: 70.
+# within 1 % from divisor 20), the chute's bulk profiles at k = 2e5 agree with divisor 140
+# within their statistical error, and at k = 2e7 with divisor 70 over the same 500-unit window
+# (README "Soft time step"). The paper: 70.
 DEFAULT_DT_DIVISOR = 15.0
 # defaults of the options whose explicit use is checked (docs/data-format.md section 4):
 # their argparse default is None, resolved in validate()
