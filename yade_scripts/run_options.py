@@ -132,9 +132,10 @@ def build_parser() -> argparse.ArgumentParser:
     a("--k", type=float, default=2e6, help="normal stiffness, mg/d")
     a("--dt-divisor", type=float, default=DEFAULT_DT_DIVISOR, help="dt = t_col / divisor (t_col from Eq. 8); "
       ">= 5 (below, one binary collision's e is off by more than 5 %%). The paper uses 70; the default 15 "
-      "is the accuracy maps' choice: a binary collision's 1 - e^2 within 0.2 %% and t_col within 0.55 %% on average over "
-      "the step phase at k = 2e5 ... 2e7 (every phase's e within 1 %% needs >= 20), chute profiles within their "
-      "statistical error of divisor 140, at 70/15 = 4.7x less cost (README)")
+      "is the accuracy maps' choice: a binary collision's 1 - e^2 within 0.2 %% and t_col within 0.54 %% on average over "
+      "the step phase at k = 2e5 ... 2e7 (every phase's e within 1 %% needs >= 20); chute profiles within their "
+      "statistical error of divisor 140 at k = 2e5 and of divisor 70 over 500 time units at k = 2e7; "
+      "70/15 = 4.7x less cost (README)")
     a("--allow-unstable-dt", action="store_true", help="stress tests only: accept a --dt-divisor in "
       "(0, 5), where the integration of a contact becomes inaccurate and then unstable (python -m "
       "analysis accuracy dem-stability); the run's health checks still stop it")
