@@ -2,7 +2,7 @@
 PY := .venv/bin/python
 SETUP_STAMP := .venv/.setup-done
 
-.PHONY: setup build test test-long test-c test-py demo demo-check accuracy bench bench-hard bench-soft bench-lammps bench-yade bench-continuum study study-core study-quick calibration-data calibration calibration-fit clean
+.PHONY: setup build test test-long test-c test-py demo demo-check accuracy bench bench-hard bench-soft bench-lammps bench-yade bench-continuum study study-core study-cross study-quick calibration-data calibration calibration-fit clean
 
 setup: $(SETUP_STAMP)
 	@bash tools/site_pth.sh
@@ -113,6 +113,10 @@ study-core: build
 
 study-quick: build
 	$(call study_run,workflow/config/quick.yaml,out/study-quick)
+
+# the engines' cross-check on top of study-core, into its folder (its time is the added jobs')
+study-cross: build
+	$(call study_run,workflow/config/core.yaml workflow/config/cross.yaml,out/study-core)
 
 # The continuum's calibration data: steady hard runs across hold-ups and angles, soft thick
 # layers (workflow/calibration.smk); hours on 2 cores, resumable, not part of `make study`

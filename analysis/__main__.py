@@ -36,6 +36,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_window(sub)
     from analysis.studies.accuracy.cli import add_parser as add_accuracy
     add_accuracy(sub)
+    from analysis.studies.error_budget import add_parser as add_budget
+    add_budget(sub)
     rp = sub.add_parser("report", help="profile files → REPORT_DIR/index.html + PNG figures",
                         description="Validation report from any mix of hard, soft and continuum "
                         "profile files: Figs. 4–17 of the paper where inputs exist, each with numbers "
@@ -87,6 +89,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "accuracy":
             from analysis.studies.accuracy.cli import run as run_accuracy
             return run_accuracy(args)
+        if args.command == "budget":
+            from analysis.studies.error_budget import main as run_budget
+            return run_budget(args)
         if args.command == "profiles":
             from analysis.estimators.profiles import profiles_from_run
             from analysis.schema import read_run, write_profile

@@ -14,14 +14,15 @@ import contract
 
 # the modules whose public functions a user calls first; each must carry runnable examples
 WITH_EXAMPLES = ("contract.bulk", "contract.physics", "contract.provenance", "contract.steady",
-                 "analysis.estimators.blocks", "analysis.estimators.compare", "continuum.closures")
+                 "analysis.estimators.blocks", "analysis.estimators.compare", "continuum.closures",
+                 "analysis.studies.error_budget")
 
 
 def package_modules(pkg) -> list[str]:
     return [f"{pkg.__name__}.{m.name}" for m in pkgutil.iter_modules(pkg.__path__)]
 
 
-MODULES = sorted(set(package_modules(contract) + package_modules(analysis.estimators) + ["continuum.closures"]))
+MODULES = sorted(set(package_modules(contract) + package_modules(analysis.estimators) + ["continuum.closures", "analysis.studies.error_budget"]))
 
 
 def run_examples(name: str) -> doctest.TestResults:

@@ -265,7 +265,7 @@ def _planned_soft_steps(tmp_path, *layers: str) -> list[tuple[str, str, str]]:
         pytest.skip("snakemake is not installed (make setup)")
     cfg = REPO / "workflow" / "config"
     cmd = [sys.executable, "-m", "snakemake", "-s", str(REPO / "workflow" / "Snakefile"), "--configfile",
-           str(cfg / "default.yaml"), str(cfg / "core.yaml"), str(cfg / "thick.yaml"), *layers,
+           str(cfg / "default.yaml"), str(cfg / "core.yaml"), str(cfg / "cross.yaml"), str(cfg / "thick.yaml"), *layers,
            "--config", "soft_engine=lammps", f"out={tmp_path / 'study'}", "-n", "-p", "--cores", "4"]
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=180, cwd=REPO)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]

@@ -46,7 +46,7 @@ def smk() -> list[str]:
 
 
 # the config files each make target gives (the Makefile): the whole study layers the thick layers on
-CONFIG_FILES = {"default": ["default", "thick"]}
+CONFIG_FILES = {"default": ["default", "thick"], "cross": ["core", "cross"]}
 
 
 def _base(config: str, workdir: Path) -> list[str]:
@@ -112,12 +112,15 @@ def test_dry_run_default_plans_every_step(smk, tmp_path):
     # 4 k values x (window + centre profile) + the edge profiles of 2e5, 3 closures, 3 soft
     # time-step maps (each divisor's run a job of its own: 3 x 6) and their summary, 2 thick layers x (seed, run, profile); the rest once (hard_soft_centre: the
     # hard run at the soft runs' θ, for the report and the stiffness map)
+    # the error budget: soft_budget from the averaging map and the study engine's binary map (on
+    # LAMMPS a second binary map beside YADE's, which the time-step summary reads)
+    n_binary = 1 if engine == "yade" else 2
     assert stats == {"hard_window": 1, "continuum_window": 1, "soft_window": 4, "centre": 1,
                      "soft_profile": 6, "continuum_solve": 3, "dense_run": 1, "report": 1,
-                     "acc_tc": 1, "acc_averaging": 1, "acc_binary": 1, "acc_soft_dt": 3,
+                     "acc_tc": 1, "acc_averaging": 1, "acc_binary": n_binary, "acc_soft_dt": 3,
                      "acc_soft_dt_run": 18, "acc_soft_dt_summary": 1, "acc_dem_stability": 1, "acc_stiffness": 1, "acc_continuum": 1,
-                     "thick_seed": 2, "thick_run": 2, "thick_profile": 2, "hard_soft_centre": 1,
-                     "all": 1, "total": 54}, stats
+                     "thick_seed": 2, "thick_run": 2, "thick_profile": 2, "hard_soft_centre": 1, "soft_budget": 1,
+                     "all": 1, "total": 54 + n_binary}, stats
     out = r.stdout + r.stderr
     assert f"out/study-{engine}/window/window_soft{t}k2e5.json" in out and f"window_soft{t}k2e6.json" in out
     assert f"soft{t}k2e7_centre.json" in out and f"soft{t}k2e7_upper.json" not in out
@@ -125,7 +128,7 @@ def test_dry_run_default_plans_every_step(smk, tmp_path):
     assert "--theta-range 12 15" in out or "rule hard_window" in out
 
 
-@pytest.mark.parametrize("config,n_soft,n_profiles", [("quick", 1, 3), ("tiny", 1, 3), ("core", 6, 8)])
+@pytest.mark.parametrize("config,n_soft,n_profiles", [("quick", 1, 3), ("tiny", 1, 3), ("core", 4, 6), ("cross", 6, 8)])
 def test_dry_run_other_configs(smk, tmp_path, config, n_soft, n_profiles):
     r = _run(smk + _base(config, tmp_path) + ["-n", "--cores", "2"], timeout=120)
     assert r.returncode == 0, r.stdout + r.stderr
@@ -138,9 +141,8 @@ def test_dry_run_other_configs(smk, tmp_path, config, n_soft, n_profiles):
 def test_dry_run_on_lammps_with_yade_beside_it(smk, tmp_path):
     """soft_engine lammps: every soft step runs the LAMMPS chute into "_lammps" files; with
     cross_engine, YADE runs at the centre of the k it names and the report gets both."""
-    cross = 'cross_engine={"k": ["2e5", "2e6"]}'
-    r = _run(smk + _base("core", tmp_path) + ["-n", "--cores", "2", "--printshellcmds", "--config",
-                                             "soft_engine=lammps", cross], timeout=120)
+    r = _run(smk + _base("cross", tmp_path) + ["-n", "--cores", "2", "--printshellcmds", "--config",
+                                              "soft_engine=lammps"], timeout=120)
     out = r.stdout + r.stderr
     assert r.returncode == 0, out
     stats = _job_stats(out)
@@ -286,7 +288,7 @@ def test_slurm_profile_parses(tmp_path):
              + ["--profile", str(SLURM_PROFILE), "-n", "--config", "soft_engine=yade"], timeout=300)
     log = r.stdout + r.stderr
     assert r.returncode == 0, log[-5000:]
-    assert _job_stats(log).get("total") == 54, log[-3000:]
+    assert _job_stats(log).get("total") == 55, log[-3000:]
     # the per-k soft runtime estimates and the profile's per-rule resources are applied
     # k = 2e6, centre only: 1 round x 500 tau / 21 tau/min x 1.5 (soft_minutes in the Snakefile)
     # = 36 min; k = 2e5 with its edges: 2 rounds x 500 / 40 x 1.5 = 38 min
@@ -299,7 +301,7 @@ def test_slurm_profile_parses(tmp_path):
 
 def test_a_cross_engine_step_at_the_centre_takes_one_core(smk, tmp_path):
     """The other engine runs one position: its window step must not hold both cores."""
-    r = _run(smk + _base("core", tmp_path) + ["-n", "--cores", "2", "--printshellcmds", "--config", "soft_engine=lammps"],
+    r = _run(smk + _base("cross", tmp_path) + ["-n", "--cores", "2", "--printshellcmds", "--config", "soft_engine=lammps"],
              timeout=120)
     out = r.stdout + r.stderr
     assert r.returncode == 0, out
@@ -389,8 +391,8 @@ def test_dry_run_engine_auto_without_lammps_takes_yade(smk, tmp_path):
     assert r.returncode == 0, out
     assert _engine_line(out).startswith("soft engine: yade (the one installed; LAMMPS")
     assert "out/study-quick-yade/window/window_soft_k2e5.json" in out and "_lammps" not in out
-    # the core study's cross-check would need LAMMPS: refused before anything runs
-    r = _run(smk + _base("core", tmp_path) + ["-n"], timeout=120, env=_hidden(tmp_path / "b", lammps=True))
+    # the core study's cross-check (cross.yaml) would need LAMMPS: refused before anything runs
+    r = _run(smk + _base("cross", tmp_path) + ["-n"], timeout=120, env=_hidden(tmp_path / "b", lammps=True))
     assert r.returncode != 0 and "cross_engine runs lammps beside yade, and lammps is not installed" in r.stdout + r.stderr
 
 
@@ -446,8 +448,8 @@ def test_runtime_estimates_per_engine(smk, tmp_path):
 
 
 def test_runtime_of_the_cross_engine_step_is_its_engine(smk, tmp_path):
-    """core.yaml on LAMMPS with YADE beside it at 2e5: the YADE step gets YADE's estimate."""
-    r = _run(smk + _base("core", tmp_path) + ["-n", "--cores", "2", "--config", "soft_engine=lammps"], timeout=120)
+    """core.yaml + cross.yaml on LAMMPS with YADE beside it at 2e5: the YADE step gets YADE's estimate."""
+    r = _run(smk + _base("cross", tmp_path) + ["-n", "--cores", "2", "--config", "soft_engine=lammps"], timeout=120)
     assert r.returncode == 0, r.stdout + r.stderr
     jobs = _jobs(r.stdout + r.stderr)
     assert _runtime(jobs, "soft_window", tag="_", k="2e5") == 16           # 1 x 400 / 40 x 1.5 = 15
@@ -470,3 +472,44 @@ def test_engine_of_the_make_targets_folder(tmp_path):
     assert r.returncode == 0 and r.stdout.strip() == commands.installed_soft_engine("auto")
     r = subprocess.run(wf, capture_output=True, text=True, env=_hidden(tmp_path, lammps=True, yade=True))
     assert r.returncode == 2 and "neither LAMMPS" in r.stderr
+
+
+# -- (f) the error budget: each k's divisor and window planned from the maps ------------------------
+
+
+def test_core_plans_its_soft_runs_from_the_maps(smk, tmp_path):
+    """core.yaml states an error target: every soft window step waits for the plan and takes its
+    k's planned options; the plan waits for the averaging map and the study engine's binary map,
+    whose k include every soft k; the core has no cross-check unless cross.yaml is given."""
+    r = _run(smk + _base("core", tmp_path) + ["-n", "--cores", "2", "--printshellcmds", "--config",
+                                             "soft_engine=lammps"], timeout=120)
+    out = r.stdout + r.stderr
+    assert r.returncode == 0, out
+    stats = _job_stats(out)
+    assert stats.get("soft_budget") == 1 and stats.get("acc_binary") == 1 and stats.get("soft_window") == 4, stats
+    assert "acc_engines" not in stats, stats
+    assert "accuracy binary --engine lammps --k 2e4 2e5 2e6 2e7" in out
+    assert re.search(r"analysis budget --averaging \S+/accuracy/averaging.json --binary \S+/accuracy/binary_lammps.json"
+                     r" --k 2e4 2e5 2e6 2e7 --target 2 ", out), out[-3000:]
+    for k in ("2e4", "2e5", "2e6", "2e7"):
+        assert f"soft_plan.json per_k {k} run_args" in out, k
+
+
+def test_an_error_target_with_fixed_counts_is_refused(smk, tmp_path):
+    r = _run(smk + _base("core", tmp_path) + ["-n", "--config", "soft_engine=lammps",
+                                             'soft={"k": ["2e5"], "error_target": 2, "run_args": "--block-length 40"}'],
+             timeout=120)
+    assert r.returncode != 0 and "soft.run_args sets --block-length, which soft.error_target plans" in r.stdout + r.stderr
+
+
+def test_wf_get_reads_a_value_keys_deep(tmp_path):
+    """The soft window step reads its k's planned options with `wf.py get PLAN per_k K run_args`."""
+    f = tmp_path / "plan.json"
+    f.write_text('{"per_k": {"2e5": {"run_args": "--dt-divisor 10 --block-length 40"}}, "target_pct": 2}')
+    wf = [sys.executable, str(ROOT / "workflow" / "scripts" / "wf.py"), "get", str(f)]
+    r = subprocess.run(wf + ["per_k", "2e5", "run_args"], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.strip() == "--dt-divisor 10 --block-length 40", r.stderr
+    r = subprocess.run(wf + ["target_pct"], capture_output=True, text=True)
+    assert r.stdout.strip() == "2"
+    r = subprocess.run(wf + ["per_k", "2e7", "run_args"], capture_output=True, text=True)
+    assert r.returncode != 0

@@ -1,4 +1,4 @@
-# The core of the paper's study, aimed at two hours on 2 cores: make study-core.
+# The core of the paper's study, aimed at 30 minutes on 2 cores: make study-core.
 # The hard window (2 seeds), soft k = 2e4, 2e5, 2e6 and 2e7 warm-started at its centre (and at
 # its edges for 2e5), the continuum window and closures, the dense-start run, and the report.
 # Without the accuracy maps and the thick layers (default.yaml has them: make study).
@@ -26,15 +26,17 @@ closures: [jr85, jenkins2007, gd99]
 
 soft_engine: auto        # the faster one installed (LAMMPS, else YADE); or yade, lammps (make study-core SOFT_ENGINE=yade)
 
-# the other engine at the window centre for these k, from the same hard steady state: the report's
-# engine cross-validation (accuracy/engines.json); it needs both engines installed
+# the other engine at the window centre (the report's engine cross-validation, accuracy/engines.json):
+# not part of the core; `make study-cross` adds config/cross.yaml, which names its k
 cross_engine:
-  k: ["2e5", "2e6"]
+  k: []
 
 soft:
   k: ["2e4", "2e5", "2e6", "2e7"]
   edges_k: ["2e5"]
-  run_args: "--steady-window 100 --block-length 40 --t-max 600"
+  error_target: 2         # % on every bulk quantity: each k's divisor and window from the maps (default.yaml says how)
+  budget_args: "--n-blocks 5 --steady-window 100 --wait 300"
+  run_args: ""
   tau_estimate: 400
   tau_per_min:            # per engine; where each figure comes from: default.yaml
     yade: {"2e4": 90, "2e5": 40, "2e6": 21, "2e7": 8.4}
@@ -48,4 +50,4 @@ dense:
 # the stiffness map from the runs above: a hard run at the soft centre's own θ, and every
 # k's error against it with the fit N_c ~ k^p (the other maps: default.yaml)
 accuracy:
-  maps: [stiffness]
+  maps: [averaging, stiffness]

@@ -33,11 +33,16 @@ soft:                     # python -m analysis window --model soft, one step per
   # the paper's four stiffnesses (Figs. 4-11; N_c ~ k^p, Fig. 5) at the hard window's centre
   k: ["2e4", "2e5", "2e6", "2e7"]
   edges_k: ["2e5"]        # these k also run at the window's lower and upper edges (soft window)
-  # 5 blocks of 40: the averaging map (accuracy/averaging.json) gives tau_int ~ 21 for the bulk v_x
-  # and a 2 % standard error after ~111 time units; 5 x 40 = 200 gives ~1.5 %, with blocks longer
-  # than tau_int so that the block errors are not biased low.  A warm start passes its first
-  # check at t = 100 at the earliest, so a run is 300 time units at least; --t-max bounds the rest
-  run_args: "--steady-window 100 --block-length 40 --t-max 600"
+  # The error budget: each k's time-step divisor and averaging window are planned for this
+  # target, % on every bulk quantity (v_x, T, nu, P, Gamma; python -m analysis budget,
+  # analysis/studies/error_budget.py): the binary-collision map of the study's engine bounds the
+  # time step's bias, the averaging map (one long hard run at the window's centre) gives the
+  # statistical error against the window length, the two add in quadrature, and the cheapest
+  # divisor x window that meets the target is taken (soft_plan.json; the report shows both maps).
+  # Without error_target the run_args below must give the counts themselves (config/quick.yaml).
+  error_target: 2
+  budget_args: "--n-blocks 5 --steady-window 100 --wait 300"   # 5 blocks; the criterion's 100 first; up to 300 more to turn steady
+  run_args: ""            # other soft chute options (not the planned --dt-divisor, --block-length, --n-blocks, --steady-window, --t-max)
   # cluster runtime estimates (soft_minutes in the Snakefile): tau_estimate time units per run
   # at the measured speed for 972 spheres on one thread (tau per minute).
   tau_estimate: 500

@@ -5,8 +5,8 @@ record its outcome as a small status file.
       the hard run at the window centre: the steady seed-1 point nearest the centre of
       [lower[1], upper[0]] (the innermost steady ends of both edge brackets); writes
       {"path": run file, "theta": its theta_deg, "window": [lo, hi]}.
-  wf.py get JSON KEY
-      print one value of a JSON object (for the shell of a rule).
+  wf.py get JSON KEY [KEY ...]
+      print one value of a JSON object, the keys one level deeper each (for the shell of a rule).
   wf.py soft-run WINDOW_SOFT.json POS
       print the soft run file at POS (lower | centre | upper) of the θ values that
       `analysis window --model soft` ran (its "thetas": the hard window's lower edge, centre and
@@ -81,7 +81,10 @@ def centre(args) -> int:
 
 
 def get(args) -> int:
-    print(_load(args.json)[args.key])
+    v = _load(args.json)
+    for key in args.key:
+        v = v[key]
+    print(v)
     return 0
 
 
@@ -176,7 +179,7 @@ def main(argv=None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
     p = sub.add_parser("centre"); p.add_argument("window"); p.add_argument("out")
-    p = sub.add_parser("get"); p.add_argument("json"); p.add_argument("key")
+    p = sub.add_parser("get"); p.add_argument("json"); p.add_argument("key", nargs="+")
     p = sub.add_parser("soft-run"); p.add_argument("window"); p.add_argument("pos", choices=POSITIONS)
     p.add_argument("--theta", action="store_true", help="print the run's θ instead of its path")
     p = sub.add_parser("tolerate"); p.add_argument("status"); p.add_argument("--profile", required=True)

@@ -114,9 +114,11 @@ def analyse(p: Profile) -> dict:
     dt_s = float(p.attrs.get("dt_series", 0.5))
     t0 = float(p.attrs["t_avg_start"])
     win = ts["t"] >= t0
+    # every bulk quantity the profile has blocks of: the error budget (analysis/studies/error_budget.py)
+    # sizes a window by the slowest of them
+    bulk = {"vx": "bulk v_x", "T": "bulk T", "nu": "bulk ν", "P": "bulk P", "Gamma": "bulk Γ"}
     series = {
-        "bulk v_x": (bulk_block_series(p, "vx"), block),
-        "bulk T": (bulk_block_series(p, "T"), block),
+        **{name: (bulk_block_series(p, q), block) for q, name in bulk.items() if q in p.coarse.blocks},
         "KE/N": (ts["ke_per_particle"][win], dt_s),
         "mean v_x (all spheres)": (ts["vx_mean"][win], dt_s),
     }
