@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from analysis.__main__ import build_parser, main
+from contract import commands
 from analysis.studies.accuracy.registry import MAPS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -89,6 +90,11 @@ def test_runs_lists_each_maps_runs_without_starting_them(tmp_path):
     assert all(r.command[0].endswith("ed_c/edchute") and r.out in r.command for r in tc)
     assert [r.continues for r in MAPS["soft-dt"].runs(_args(["soft-dt", "--init", f, "--theta", "13", "--k", "2e5",
                                                              "-o", d]))] == [True] * 6
+    # on LAMMPS: its chute, and run files named for it beside YADE's
+    sd = MAPS["soft-dt"].runs(_args(["soft-dt", "--init", f, "--theta", "13", "--k", "2e5", "--engine", "lammps",
+                                     "--divisors", "10", "140", "-o", d]))
+    assert [os.path.basename(r.out) for r in sd] == ["soft_dt_lammps_k2e5_div10.h5", "soft_dt_lammps_k2e5_div140.h5"]
+    assert all(list(r.command[:2]) == commands.lammps_chute()[:2] for r in sd)
     dem = MAPS["dem-stability"].runs(_args(["dem-stability", "--init", f, "--theta", "13", "-o", d]))
     assert [(r.command[0], os.path.dirname(r.out)) for r in dem] == [("yade", runs)] * 10
     assert len(MAPS["binary"].runs(_args(["binary", "--k", "2e5", "-o", d]))) == 2 * 10

@@ -112,9 +112,9 @@ def test_dry_run_default_plans_every_step(smk, tmp_path):
     # 4 k values x (window + centre profile) + the edge profiles of 2e5, 3 closures, 3 soft
     # time-step maps (each divisor's run a job of its own: 3 x 6) and their summary, 2 thick layers x (seed, run, profile); the rest once (hard_soft_centre: the
     # hard run at the soft runs' θ, for the report and the stiffness map)
-    # the error budget: soft_budget from the averaging map and the study engine's binary map (on
-    # LAMMPS a second binary map beside YADE's, which the time-step summary reads)
-    n_binary = 1 if engine == "yade" else 2
+    # the error budget: soft_budget from the averaging map and the study engine's binary map (the
+    # one binary map, which the time-step summary reads too)
+    n_binary = 1
     assert stats == {"hard_window": 1, "continuum_window": 1, "soft_window": 4, "centre": 1,
                      "soft_profile": 6, "continuum_solve": 3, "dense_run": 1, "report": 1,
                      "acc_tc": 1, "acc_averaging": 1, "acc_binary": n_binary, "acc_soft_dt": 3,
@@ -442,9 +442,11 @@ def test_runtime_estimates_per_engine(smk, tmp_path):
     # the thick layers (the study's engine): seed_tau 1200 at k = 2e5, 18 layers: rate x 12 / 18
     assert _runtime(y, "thick_seed", layers="18") == 68                 # 1200 / 26.7 x 1.5 = 67.5
     assert _runtime(lam, "thick_seed", layers="18") == 15               # 1200 / 123.3 x 1.5 = 14.6
-    # the soft time-step map runs YADE whatever the study's engine: the same estimate in both
-    for k, div, minutes in (("2e7", "140", 391), ("2e5", "10", 8)):
-        assert _runtime(y, "acc_soft_dt_run", k=k, div=div) == _runtime(lam, "acc_soft_dt_run", k=k, div=div) == minutes
+    # the soft time-step map runs the study's engine: YADE's estimate (soft_dt_runtime_min) at the
+    # engine's speed, shared out by divisor: 800 min x 8.4 / 57 x 140 / 290 + 5 = 61 on LAMMPS
+    for k, div, y_min, l_min in (("2e7", "140", 391, 61), ("2e5", "10", 8, 5)):
+        assert _runtime(y, "acc_soft_dt_run", k=k, div=div) == y_min
+        assert _runtime(lam, "acc_soft_dt_run", k=k, div=div) == l_min
 
 
 def test_runtime_of_the_cross_engine_step_is_its_engine(smk, tmp_path):

@@ -30,31 +30,33 @@ T_END = 110.0
 N_BLOCKS = 5
 
 
-def run_path(runs: str, k: float, div: float) -> str:
-    return os.path.join(runs, f"soft_dt_k{k_name(k)}_div{div:g}.h5")
+def run_path(runs: str, k: float, div: float, engine: str = "yade") -> str:
+    """A LAMMPS run's name carries its engine, so that both engines' maps can share a folder."""
+    tag = "" if engine == "yade" else f"{engine}_"
+    return os.path.join(runs, f"soft_dt_{tag}k{k_name(k)}_div{div:g}.h5")
 
 
 def command(init: str, theta: float, k: float, div: float, t0: float, t1: float, out: str,
-            extra: Sequence[str] = ()) -> list[str]:
-    return commands.yade_chute(["--theta", repr(theta), "--k", repr(k), "--dt-divisor", repr(div), "--init", init,
-                                "--t-avg-start", repr(t0), "--t-end", repr(t1), "--n-blocks", str(N_BLOCKS), *extra,
-                                "--continue", "--out", out])
+            extra: Sequence[str] = (), engine: str = "yade") -> list[str]:
+    return commands.soft_chute(engine, ["--theta", repr(theta), "--k", repr(k), "--dt-divisor", repr(div),
+                                        "--init", init, "--t-avg-start", repr(t0), "--t-end", repr(t1),
+                                        "--n-blocks", str(N_BLOCKS), *extra, "--continue", "--out", out])
 
 
 def plan(runs: str, init: str, theta: float, k: float, divisors: Sequence[float], t0: float,
-         t1: float, extra: Sequence[str] = ()) -> dict[float, Run]:
+         t1: float, extra: Sequence[str] = (), engine: str = "yade") -> dict[float, Run]:
     """divisor → run, the cheap divisors first: an interrupted map has its fast points."""
-    return {div: Run(tuple(command(init, theta, k, div, t0, t1, run_path(runs, k, div), extra)),
-                     run_path(runs, k, div), continues=True)
+    return {div: Run(tuple(command(init, theta, k, div, t0, t1, run_path(runs, k, div, engine), extra, engine)),
+                     run_path(runs, k, div, engine), continues=True)
             for div in sorted(divisors)}
 
 
 def build(runs: str, init: str, theta: float, k: float, divisors: Sequence[float], t0: float,
-          t1: float, extra: Sequence[str] = ()) -> dict[float, Profile]:
+          t1: float, extra: Sequence[str] = (), engine: str = "yade") -> dict[float, Profile]:
     """Make the runs of `plan`, each with its profile file."""
     os.makedirs(runs, exist_ok=True)
     ps = {}
-    for div, r in plan(runs, init, theta, k, divisors, t0, t1, extra).items():
+    for div, r in plan(runs, init, theta, k, divisors, t0, t1, extra, engine).items():
         run = execute(r)
         prof = load(soft_profile(run, run[:-3] + "_prof.h5"))
         for key, v in run_attrs(run).items():       # the cost and the divisor live in the run file
@@ -136,7 +138,8 @@ def make_map(ps: dict[float, Profile], out_dir: str, command_line: str, init: st
     fig = figure(ps, errs, ref_div, out_dir, k)
     return write_map(out_dir, {
         "map": f"soft_dt_k{k_name(k)}",
-        "title": f"Soft spheres, k = {k_name(k)}: time-step divisor at θ = {theta:g}°",
+        "title": f"Soft spheres, k = {k_name(k)}: time-step divisor at θ = {theta:g}°"
+                 + "".join(f" ({e})" for e in sorted({p.engine for p in ps.values()} - {"YADE", ""})),
         "command": command_line,
         "reference": f"divisor {ref_div:g} at the same k; every run warm-started from {os.path.basename(init)}",
         "error_definition": ERROR_DEFINITION, "columns": cols, "rows": rows, "figure": fig,
@@ -189,6 +192,8 @@ class SoftDtMap(AccuracyMap):
         p.add_argument("--t-avg-start", type=positive, default=T_AVG_START,
                        help=f"start of the averaging window [{T_AVG_START:g}]")
         p.add_argument("--t-end", type=positive, default=T_END, help=f"end of the run [{T_END:g}]")
+        p.add_argument("--engine", choices=commands.SOFT_ENGINES, default="yade",
+                       help="the soft engine whose chute runs (default yade; the runs of lammps carry its name)")
         run_args_option(p)
         p.add_argument("--runs-only", action="store_true", help="make the runs (DIR/runs) and their profiles, "
                        "and write no map: a workflow runs each divisor as its own job, then the map")
@@ -199,7 +204,7 @@ class SoftDtMap(AccuracyMap):
     @staticmethod
     def _inputs(args: argparse.Namespace) -> tuple:
         return (runs_dir(args), args.init, args.theta, args.k, sorted(args.divisors), args.t_avg_start, args.t_end,
-                shlex.split(args.run_args))
+                shlex.split(args.run_args), args.engine)
 
     def runs(self, args: argparse.Namespace) -> list[Run]:
         return list(plan(*self._inputs(args)).values())
@@ -211,7 +216,7 @@ class SoftDtMap(AccuracyMap):
         calib, where = (None, "") if args.runs_only else calibration_from_args(args)
         ps = build(*self._inputs(args))
         if args.runs_only:
-            print(f"accuracy: soft-dt runs done: {', '.join(run_path(runs_dir(args), args.k, d) for d in sorted(ps))}",
+            print(f"accuracy: soft-dt runs done: {', '.join(run_path(runs_dir(args), args.k, d, args.engine) for d in sorted(ps))}",
                   file=sys.stderr)
             return None
         if len(ps) < 2:
