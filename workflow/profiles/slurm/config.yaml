@@ -14,8 +14,9 @@
 #     -> ~15 min; asked for: 60 (hard.runtime_min in the config).
 #   soft (chute.py, dt divisor 15), per engine: soft.tau_per_min in the config (time units per
 #     minute, 972 spheres, one thread; where each figure comes from: config/default.yaml). YADE
-#     ~90, 40, 21, 8.4 at k = 2e4 ... 2e7, measured in make study-core; LAMMPS YADE's x 6.16, the
-#     ratio make bench-soft measured at k = 2e5 (AMD EPYC Zen 3, AVX2). One soft window step runs
+#     ~90, 40, 21, 8.4 at k = 2e4 ... 2e7, measured in make study-core; LAMMPS ~305, 185, 112, 57,
+#     measured per k (docs/validation/engines.md). A divisor that soft.error_target plans below 15
+#     takes fewer steps, and these are then upper estimates. One soft window step runs
 #     3 warm-started runs (lower edge, centre, upper edge) 2 at a time, each until steady
 #     (--steady-window 100 + 5 blocks of 40, often longer): its runtime is computed per k and per
 #     engine (the study's, or cross_engine's for its centre runs) by soft_minutes() in the
