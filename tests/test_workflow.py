@@ -128,7 +128,7 @@ def test_dry_run_default_plans_every_step(smk, tmp_path):
     assert "--theta-range 12 15" in out or "rule hard_window" in out
 
 
-@pytest.mark.parametrize("config,n_soft,n_profiles", [("quick", 1, 3), ("tiny", 1, 3), ("core", 4, 6), ("cross", 6, 8)])
+@pytest.mark.parametrize("config,n_soft,n_profiles", [("quick", 1, 3), ("tiny", 1, 3), ("core", 4, 6), ("cross", 7, 9)])
 def test_dry_run_other_configs(smk, tmp_path, config, n_soft, n_profiles):
     r = _run(smk + _base(config, tmp_path) + ["-n", "--cores", "2"], timeout=120)
     assert r.returncode == 0, r.stdout + r.stderr
@@ -146,9 +146,9 @@ def test_dry_run_on_lammps_with_yade_beside_it(smk, tmp_path):
     out = r.stdout + r.stderr
     assert r.returncode == 0, out
     stats = _job_stats(out)
-    assert stats.get("soft_window") == 6 and stats.get("soft_profile") == 8 and stats.get("acc_engines_binary") == 2, stats
+    assert stats.get("soft_window") == 7 and stats.get("soft_profile") == 9 and stats.get("acc_engines_binary") == 2, stats
     assert "window_soft_lammps_k2e7.json" in out and "soft_lammps_k2e5_upper.json" in out
-    assert "window_soft_k2e6.json" in out and "window_soft_k2e7.json" not in out
+    assert "window_soft_k2e6.json" in out and "window_soft_k2e7.json" in out and "window_soft_k2e4.json" not in out
     assert "--engine lammps --k 2e7" in out and "--engine yade --k 2e5" in out
     assert "accuracy engines --soft" in out and "soft_k2e6_centre" in out
     r = _run(smk + _base("core", tmp_path) + ["-n", "--config", "soft_engine=liggghts"], timeout=120)

@@ -4,4 +4,4 @@
 # cross-validation (accuracy/engines.json). It needs both engines installed. Into the same folder as
 # make study-core, so that the core's steps are kept and only the cross-check runs.
 cross_engine:
-  k: ["2e5", "2e6"]
+  k: ["2e5", "2e6", "2e7"]
