@@ -147,8 +147,14 @@ def test_until_steady_resume_after_kills_gives_the_same_file(tmp_path):
     a = root_attrs(cut_path)
     assert not a["complete"] and np.isnan(a["t_avg_start"])   # killed before the window opened
     kill_when([*yade, "--out", str(cut_path), "--resume"], cut_path, "snapshots/t", 8)
-    a = root_attrs(cut_path)
-    assert not a["complete"] and a["t_avg_start"] == ref_a["t_avg_start"]  # ... and after
+    try:
+        a = root_attrs(cut_path)
+        assert not a["complete"] and a["t_avg_start"] == ref_a["t_avg_start"]  # ... and after
+    except OSError:
+        # the kill fell inside a metadata write and left the run file unreadable (seen once in CI):
+        # the resume below then puts back the checkpoint's copy (soft/options.py), which it must
+        # bring to the same file all the same; the copy is the state of an unfinished run
+        assert not root_attrs(str(cut_path) + ".ckpt.h5")["complete"]
     r = run_yade(CHUTE, ["--out", str(cut_path), "--resume"], timeout=180)
     assert r.returncode == 0, r.stderr
 
