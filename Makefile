@@ -29,6 +29,7 @@ test-py: build
 	@$(PY) -m pytest -q -n $(PYTEST_WORKERS) --dist loadgroup --durations=15 -m "not long" tests
 
 test-long: build
+	@$(MAKE) -s -C ed_c test-long
 	@$(PY) -m pytest -q -n $(PYTEST_WORKERS) --dist loadgroup --durations=15 -m long tests
 
 demo: build

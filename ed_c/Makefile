@@ -20,7 +20,7 @@ HDR     := $(addprefix $(S)/,ed.h geom.h state.h roots.h rng.h meas.h sim.h cale
 PROG    := $(addprefix $(S)/,h5out.c options.c protocol.c progress.c loop.c buildinfo.c fatal.c wallclock.c main.c)
 PHDR    := $(addprefix $(S)/,h5out.h options.h protocol.h progress.h loop.h buildinfo.h fatal.h wallclock.h)
 
-.PHONY: all test bench clean
+.PHONY: all test test-long bench clean
 all: edchute $(B)/steady_verdict
 
 $(B):
@@ -53,6 +53,10 @@ test: edchute $(B)/steady_verdict $(B)/test_edchute $(B)/test_edchute_san
 	@python3 ../tools/c_layers.py $(S) --check
 	@./$(B)/test_edchute
 	@./$(B)/test_edchute_san --quick
+
+# the C checks run longer than `make test` runs them (docs/validation/test-time.md)
+test-long: edchute $(B)/test_edchute
+	@./$(B)/test_edchute --long chute_overlap
 
 bench: edchute
 	@bash ../benchmarks/bench_hard.sh

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 import sys
 import time
 from typing import Callable, Mapping
@@ -452,6 +453,9 @@ class SoftChute:
                 self.energy_row(t, pos, vel, c["overlap"])
                 # the window may have opened at this very row: its first frame is now
                 snapshot = snapshot or self._take("snapshot", self.it)
+            if self.ns.kill_at is not None and t >= self.ns.kill_at - 0.5 * self.dt:
+                # --kill-at: a crash at a reproducible instant, the rows since the last write unwritten
+                os.kill(os.getpid(), signal.SIGKILL)
         if snapshot:
             self.appender.frame(t, physics.wrap_xz(pos, self.ns.lx, self.ns.lz), pos, vel, c)
         self.fail(self.health_problem(t, pos, vel, c, series or snapshot))

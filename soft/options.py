@@ -251,6 +251,10 @@ def build_parser(engine: str = "yade") -> argparse.ArgumentParser:
       "every time unit, or tenth of --checkpoint-every if shorter), so a slow run loses little to a kill [300]")
     a("--verlet-dist", type=float, default=DEFAULT_VERLET_DIST, help=text.verlet)
     a("--progress-every", type=float, default=5.0, help="wall-clock seconds between progress lines on stderr")
+    a("--kill-at", type=float, default=None, metavar="T",
+      help="for testing --resume and --continue: the process kills itself (SIGKILL, as a crash or a batch "
+           "system would) at the first time-series row at or after simulated time T, sqrt(d/g), before that "
+           "row is written (docs/data-format.md section 2); not a run-file attribute, so a resumed run goes on")
     if engine == "lammps":
         a("--ranks", type=int, default=1, metavar="N",
           help="MPI ranks of LAMMPS: N > 1 starts this script again under `mpirun -np N` (OpenMPI, with "
@@ -326,6 +330,10 @@ def validate(ns: argparse.Namespace) -> argparse.Namespace:
     names += ["t_max", "block_length"] if ns.until_steady else ["t_avg_start", "t_end"]
     for name in names:
         _finite(name.replace("_", "-"), getattr(ns, name))
+    if ns.kill_at is not None:
+        _finite("kill-at", ns.kill_at)
+        if not ns.kill_at >= 0:
+            raise OptionError(f"--kill-at must be >= 0, got {ns.kill_at}")
     if ns.out is None:
         raise OptionError("--out FILE is required")
     if not ns.out.strip():

@@ -46,7 +46,7 @@ BAD = [
     ["--tc", "-1e-5"], ["--tc-mode", "both"], ["--geometry", "sphere"], ["--y-top", "2.5"],
     ["--checkpoint-every", "0"], ["--geometry", "box", "--nu", "0.8"], ["--geometry", "box", "--n", "20"],
     ["--t-avg-start", "10", "--t-end", "10.2", "--n-blocks", "5"], ["--frobnicate"], ["stray"],
-    ["--theta"], ["--progress-every", "-1"],
+    ["--theta"], ["--progress-every", "-1"], ["--kill-at", "-1"], ["--kill-at", "inf"],
 ]
 
 

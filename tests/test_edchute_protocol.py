@@ -208,31 +208,26 @@ def test_init_that_does_not_fit_is_refused(until_run, tmp_path):
     assert r.returncode == 2 and "lx=5" in r.stderr
 
 
-def test_until_steady_resume_after_kill_gives_the_same_file(until_run, tmp_path):
+def test_until_steady_resume_after_kill_gives_the_same_file(tmp_path):
+    """Killed (--kill-at: SIGKILL at a series row, as a crash would) after the switch and the first
+    checks but before the window opens, resumed, killed again inside the window, resumed to the end
+    of the hold: the uninterrupted run's file."""
     from test_edchute import _same_files
-    part = tmp_path / "part.h5"
-    ck = Path(str(part) + ".ckpt")
-    # the paper's 972 spheres, so that the run lasts long enough to be killed in the middle
-    args = ["--theta", "13.5", "--until-steady", "--steady-window", "40", "--block-length", "10",
-            "--n-blocks", "2", "--t-max", "600", "--checkpoint-every", "2", "--hold", "20", "--quiet"]
-    p = subprocess.Popen([EXE, "--out", str(part)] + args, stderr=subprocess.PIPE)
-    deadline = time.time() + 60
-    while time.time() < deadline and p.poll() is None:
-        if ck.exists():
-            try:
-                with h5py.File(part, "r", locking=False) as f:
-                    if f["timeseries/t"].shape[0] > 160:      # past the switch and the first checks
-                        break
-            except OSError:                                    # caught in the middle of a write
-                pass
-        time.sleep(0.01)
-    p.send_signal(signal.SIGKILL)
-    p.wait()
-    assert p.returncode == -signal.SIGKILL, "the run ended before it could be killed"
+    args = UNTIL[:-1] + ["20"]      # a hold too (switch ~35, window ~95-115, hold to ~135, seed 1)
+    full, part = tmp_path / "full.h5", tmp_path / "part.h5"
+    assert run(["--out", full] + args).returncode == 0
+    ref = attrs(full)
+    t1, t2 = 0.5 * (ref["t_switch"] + ref["t_avg_start"]), 0.5 * (ref["t_avg_start"] + ref["t_end"])
+    assert ref["t_switch"] + 5 < t1 < ref["t_avg_start"] - 5, ref    # checkpoints every 5 between
+    r = run(["--out", part, "--kill-at", t1] + args)
+    assert r.returncode == -signal.SIGKILL, r.stderr
+    a = attrs(part)
+    assert not a["complete"] and math.isnan(a["t_avg_start"])    # killed before the window opened
+    r = run(["--out", part, "--resume", "--quiet", "--kill-at", t2])
+    assert r.returncode == -signal.SIGKILL, r.stderr
+    assert not attrs(part)["complete"]
     r = run(["--out", part, "--resume", "--quiet"])
     assert r.returncode == 0, r.stderr
-    full = tmp_path / "full.h5"
-    assert run(["--out", full] + args).returncode == 0
     _same_files(full, part)
 
 

@@ -138,6 +138,27 @@ def test_kill_and_continue_gives_the_same_frames(reference, tmp_path):
     assert r.returncode == 0 and "finished" in r.stderr
 
 
+@needs_lammps
+def test_kill_at_dies_at_that_row_and_the_resume_goes_on(reference, tmp_path):
+    """--kill-at T (docs/data-format.md §4.5): SIGKILL at the first series row at or after T,
+    that row unwritten; the file holds what the checkpoint before T left, and --resume without
+    the option ends with the uninterrupted run's data."""
+    ref = read(reference)
+    cut = tmp_path / "cut.h5"
+    r = run_chute([*ARGS, "--out", str(cut), "--kill-at", "4.2"])
+    assert r.returncode == -signal.SIGKILL, r.stderr
+    killed = read(cut)
+    assert not killed["attrs"]["complete"]
+    dt = float(killed["attrs"]["dt"])     # series times are within dt/2 of their nominal times
+    assert 4.0 - dt < killed["ts"][-1] < 4.2 - 0.5 * dt      # up to the checkpoint at 4, not past 4.2
+    r = run_chute(["--out", str(cut), "--resume"])
+    assert r.returncode == 0, r.stderr
+    res = read(cut)
+    assert res["attrs"]["complete"] and int(res["attrs"]["n_resumes"]) == 1
+    for key in ("t", "ts", "ke", "pos", "vel", "off", "force"):
+        assert np.array_equal(res[key], ref[key]), key
+
+
 def one_error_line(r):
     lines = [l for l in r.stderr.splitlines() if l.strip()]
     assert len(lines) == 1, r.stderr

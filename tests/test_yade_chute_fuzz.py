@@ -65,6 +65,7 @@ RANGES = [
     ("--checkpoint-every", "f", lambda r: -r.uniform(0, 100), []),
     ("--verlet-dist", "f", lambda r: -r.uniform(0, 1), []),
     ("--progress-every", "f", lambda r: -r.uniform(0, 100), []),
+    ("--kill-at", "f", lambda r: -r.uniform(1e-9, 100), []),
 ]
 FLOAT_OPTS = sorted({o for o, k, _, _ in RANGES if k == "f"})
 INT_OPTS = sorted({o for o, k, _, _ in RANGES if k == "i"})

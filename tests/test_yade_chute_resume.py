@@ -1,9 +1,8 @@
-"""chute.py --resume after a SIGKILL: the same frames (count and times) as an uninterrupted run."""
+"""chute.py --resume after a SIGKILL: the same frames (count and times) as an uninterrupted run.
+The kills are the chute's own --kill-at (SIGKILL at a series row): the same instant on any machine."""
 import os
 import shutil
 import signal
-import subprocess
-import time
 
 import h5py
 import numpy as np
@@ -12,17 +11,9 @@ import pytest
 from conftest import CHUTE, needs_yade, run_yade, script_stderr_lines
 
 pytestmark = needs_yade
-# divisor 70, not the default 15: long enough to be killed in the middle on a fast machine
-ARGS = ["--lx", "5", "--lz", "5", "--layers", "4", "--k", "2e5", "--dt-divisor", "70", "--t-start", "0.5",
+ARGS = ["--lx", "5", "--lz", "5", "--layers", "4", "--k", "2e5", "--t-start", "0.5",
         "--t-avg-start", "1.5", "--t-end", "8", "--checkpoint-every", "0.5"]
-
-
-def n_frames(path):
-    try:
-        with h5py.File(path, "r", locking=False) as f:
-            return f["snapshots/t"].shape[0]
-    except (OSError, KeyError):
-        return 0  # not created yet, or caught mid-write
+KILL = ["--kill-at", "4.2"]   # between the checkpoints at 4 and 4.5, 25 frames in
 
 
 def read(path):
@@ -55,14 +46,8 @@ def test_resume_after_kill_gives_the_same_frames(tmp_path, reference, run_file_d
     cut_path = tmp_path / "cut.h5"
     ref = read(reference[0])
 
-    p = subprocess.Popen(["yade", "-j1", "-n", "-x", str(CHUTE), *ARGS, "--out", str(cut_path)],
-                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 120
-    while n_frames(cut_path) < 10 and time.time() < deadline and p.poll() is None:
-        time.sleep(0.05)
-    assert p.poll() is None, "the run finished before it could be killed"
-    os.kill(p.pid, signal.SIGKILL)
-    p.wait()
+    r = run_yade(CHUTE, [*ARGS, *KILL, "--out", str(cut_path)], timeout=180)
+    assert r.returncode == -signal.SIGKILL, r.stderr
     killed = read(cut_path)  # readable after the kill
     assert not killed["complete"] and 10 <= len(killed["t"]) < len(ref["t"])
     assert killed["wall"] > 0   # each checkpoint records the wall time so far
@@ -90,9 +75,10 @@ def test_resume_after_kill_gives_the_same_frames(tmp_path, reference, run_file_d
 
 
 # --until-steady: the spin-up switch, the criterion's rows and the window it opens must survive
-# a kill; one kill before the window opens (t ~ 3.5, the first checks are at t = 2.5, the window
-# opens at t ~ 5.6) and one after
-# divisor 70 (not the default 15): the scenario below was tuned on it (the window opens after t = 4)
+# a kill; one kill before the window opens (after the first checks at t = 2.5) and one after.
+# Divisor 70: at the default 15 a few velocity components of the frames after a resume came out
+# one ulp off the uninterrupted run's (positions, contacts and forces the same to the bit); at 70
+# the whole file is the same, and this test asks for that
 US_ARGS = ["--lx", "5", "--lz", "5", "--layers", "4", "--k", "2e5", "--dt-divisor", "70", "--spin-up-ke", "0",
            "--t-start", "0.5", "--until-steady", "--dt-series", "0.1", "--steady-window", "2",
            "--steady-tol", "0.1", "--steady-z", "1e3", "--block-length", "1", "--n-blocks", "2", "--t-max", "20",
@@ -115,22 +101,10 @@ def root_attrs(path):
         return dict(f.attrs)
 
 
-def n_rows(path, name):
-    try:
-        with h5py.File(path, "r", locking=False) as f:
-            return f[name].shape[0]
-    except (OSError, KeyError):
-        return 0
-
-
-def kill_when(cmd, path, name, rows):
-    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 120
-    while n_rows(path, name) < rows and time.time() < deadline and p.poll() is None:
-        time.sleep(0.02)
-    assert p.poll() is None, "the run finished before it could be killed"
-    os.kill(p.pid, signal.SIGKILL)
-    p.wait()
+def killed(args, timeout=180):
+    """The chute run with `args` (ending in --kill-at): it must have died of its SIGKILL."""
+    r = run_yade(CHUTE, args, timeout=timeout)
+    assert r.returncode == -signal.SIGKILL, r.stderr
 
 
 def test_until_steady_resume_after_kills_gives_the_same_file(tmp_path):
@@ -138,23 +112,15 @@ def test_until_steady_resume_after_kills_gives_the_same_file(tmp_path):
     r = run_yade(CHUTE, [*US_ARGS, "--out", str(ref_path)], timeout=180)
     assert r.returncode == 0, r.stderr
     ref, ref_a = everything(ref_path)
-    assert ref_a["t_avg_start"] > 4.0, "the reference should open its window late enough to kill before"
+    t1, t2 = 3.0, ref_a["t_avg_start"] + 0.75     # after the first checks at 2.5; in the window
+    assert t1 + 0.5 < ref_a["t_avg_start"] < ref_a["t_end"] - 1, "no checkpoint between the kills and the window"
 
-    yade = ["yade", "-j1", "-n", "-x", str(CHUTE)]
-    # after a SIGKILL only the attributes are read: datasets written since the last checkpoint
-    # flush may be half on disk (the resume restores them from the checkpoint's copy)
-    kill_when([*yade, *US_ARGS, "--out", str(cut_path)], cut_path, "timeseries/t", 35)
+    killed([*US_ARGS, "--out", str(cut_path), "--kill-at", str(t1)])
     a = root_attrs(cut_path)
     assert not a["complete"] and np.isnan(a["t_avg_start"])   # killed before the window opened
-    kill_when([*yade, "--out", str(cut_path), "--resume"], cut_path, "snapshots/t", 8)
-    try:
-        a = root_attrs(cut_path)
-        assert not a["complete"] and a["t_avg_start"] == ref_a["t_avg_start"]  # ... and after
-    except OSError:
-        # the kill fell inside a metadata write and left the run file unreadable (seen once in CI):
-        # the resume below then puts back the checkpoint's copy (soft/options.py), which it must
-        # bring to the same file all the same; the copy is the state of an unfinished run
-        assert not root_attrs(str(cut_path) + ".ckpt.h5")["complete"]
+    killed(["--out", str(cut_path), "--resume", "--kill-at", str(t2)])
+    a = root_attrs(cut_path)
+    assert not a["complete"] and a["t_avg_start"] == ref_a["t_avg_start"]  # ... and after
     r = run_yade(CHUTE, ["--out", str(cut_path), "--resume"], timeout=180)
     assert r.returncode == 0, r.stderr
 
@@ -190,8 +156,7 @@ def test_continue_resumes_the_same_run_and_restarts_a_changed_one(tmp_path):
     assert r.returncode == 0 and "nothing to do" in " ".join(script_stderr_lines(r.stderr))
     assert os.stat(ref_path).st_mtime_ns == before
 
-    yade = ["yade", "-j1", "-n", "-x", str(CHUTE)]
-    kill_when([*yade, *ARGS, "--continue", "--out", str(cut_path)], cut_path, "snapshots/t", 10)
+    killed([*ARGS, "--continue", "--out", str(cut_path), *KILL])
     r = run_yade(CHUTE, [*ARGS, "--continue", "--out", str(cut_path)], timeout=180)
     assert r.returncode == 0, r.stderr
     assert "resuming from its checkpoint" in " ".join(script_stderr_lines(r.stderr))
@@ -200,7 +165,7 @@ def test_continue_resumes_the_same_run_and_restarts_a_changed_one(tmp_path):
 
     changed = [*ARGS[:ARGS.index("--k")], "--k", "3e5", *ARGS[ARGS.index("--k") + 2:]]
     os.remove(cut_path)
-    kill_when([*yade, *ARGS, "--continue", "--out", str(cut_path)], cut_path, "snapshots/t", 10)
+    killed([*ARGS, "--continue", "--out", str(cut_path), *KILL])
     r = run_yade(CHUTE, [*changed, "--continue", "--out", str(cut_path)], timeout=180)
     assert r.returncode == 0, r.stderr
     line = " ".join(script_stderr_lines(r.stderr))
@@ -221,8 +186,7 @@ def test_continue_restarts_when_the_init_file_was_remade(tmp_path, reference):
     src, out = tmp_path / "src.h5", tmp_path / "run.h5"
     warm = ARGS[:ARGS.index("--t-start")] + ARGS[ARGS.index("--t-start") + 2:]   # --init has no spin-up
     shutil.copyfile(reference[0], src)                     # remade below: a copy of its own
-    yade = ["yade", "-j1", "-n", "-x", str(CHUTE)]
-    kill_when([*yade, *warm, "--init", str(src), "--continue", "--out", str(out)], out, "snapshots/t", 10)
+    killed([*warm, "--init", str(src), "--continue", "--out", str(out), *KILL])
     with h5py.File(src, "a") as f:    # the source remade: another final state
         f["final_state/vel"][0, 0] += 0.01
     r = run_yade(CHUTE, [*warm, "--init", str(src), "--continue", "--out", str(out)], timeout=180)
@@ -240,7 +204,7 @@ def test_wall_clock_checkpoints_resume_to_the_same_frames(tmp_path):
     ref_path, cut_path = tmp_path / "ref.h5", tmp_path / "cut.h5"
     assert run_yade(CHUTE, [*args, "--out", str(ref_path)], timeout=180).returncode == 0
     ref = read(ref_path)
-    kill_when(["yade", "-j1", "-n", "-x", str(CHUTE), *args, "--out", str(cut_path)], cut_path, "snapshots/t", 10)
+    killed([*args, "--out", str(cut_path), *KILL])
     assert os.path.exists(str(cut_path) + ".ckpt.yade.gz")
     with h5py.File(str(cut_path) + ".ckpt.h5", "r") as f:   # a checkpoint taken after the start
         assert f["timeseries/t"].shape[0] > 1
@@ -255,8 +219,7 @@ def test_continue_takes_the_same_init_file_however_spelled(tmp_path, reference):
     src, out, link = reference[0], tmp_path / "run.h5", tmp_path / "link.h5"
     warm = ARGS[:ARGS.index("--t-start")] + ARGS[ARGS.index("--t-start") + 2:]
     link.symlink_to(src)
-    kill_when(["yade", "-j1", "-n", "-x", str(CHUTE), *warm, "--init", str(link), "--continue", "--out", str(out)],
-              out, "snapshots/t", 10)
+    killed([*warm, "--init", str(link), "--continue", "--out", str(out), *KILL])
     r = run_yade(CHUTE, [*warm, "--init", str(src), "--continue", "--out", str(out)], timeout=180)
     assert r.returncode == 0, r.stderr
     assert "resuming from its checkpoint" in " ".join(script_stderr_lines(r.stderr))

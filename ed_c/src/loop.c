@@ -1,4 +1,5 @@
 /* The main loop of edchute (loop.h). */
+#define _POSIX_C_SOURCE 200809L
 #include "loop.h"
 #include "protocol.h"
 #include "h5out.h"
@@ -103,6 +104,8 @@ void run_loop(Run *R, volatile sig_atomic_t *signalled)
                 if (!S->switched && P->spin_up_ke > 0.0 && ke >= P->spin_up_ke) end_spin_up(R, tg, ke);
                 if (S->switched) steady_step(R, wall0, tg, ke, vx);
             }
+            /* --kill-at: a crash at a reproducible instant, rows since the last flush unwritten */
+            if (tg >= R->kill_at) raise(SIGKILL);
         }
         if (P->check_overlaps_every > 0.0 && ovl_t == tg) {
             double o = overlap_sweep(S);

@@ -71,6 +71,7 @@ int main(int argc, char **argv)
     if (S->fail[0]) die(EXIT_BADINPUT, "%s", S->fail);
     if (O.pair_kernel) S->pkern = O.pair_kernel;
     R.progress_every = O.progress_every;
+    R.kill_at = O.kill_at;
     git_commit(R.git, sizeof R.git);
     R.t_stop = P.until_steady ? P.t_max : P.t_end;
     R.n_series = (int64_t)floor(R.t_stop / P.dt_series + 1e-9) + 1;

@@ -77,6 +77,10 @@ static const char HELP[] =
 "                          window are forced elastic by the TC model [0.5]\n"
 "  --quiet                 no progress lines on stderr\n"
 "  --progress-every S      wall seconds between progress lines [1]; 0: one every 65536 events\n"
+"  --kill-at T             for testing --resume: the program kills itself (SIGKILL, as a crash or a\n"
+"                          batch system would) at the first /timeseries row at or after time T,\n"
+"                          before that row is written (docs/data-format.md section 2); not kept in\n"
+"                          the checkpoint, so the resumed run goes on\n"
 "  --pair-kernel K         the pair-time kernel: scalar, avx2 (builds with AVX2) or vec8 (8 lanes);\n"
 "                          all give bit-identical results [the one the build chose, --build-info]\n"
 "  --build-info            the compiler, its flags, the vector path and the pair-time kernel of\n"
@@ -175,6 +179,7 @@ static const OptSpec OPTS[] = {
     {"pair-kernel", O_PKERN, V_OWN, NOFIELD, 0, ANY, {0}},
     {"hold", O_HOLD, V_DOUBLE, FIELD(hold), 1, 0.0, INFINITY, 0, {0}},
     {"progress-every", O_PROGRESS, V_OWN, NOFIELD, 0, ANY, {0}},
+    {"kill-at", O_KILL_AT, V_OWN, NOFIELD, 0, ANY, {0}},
 };
 #undef ANY
 #undef NOFIELD
@@ -253,6 +258,7 @@ int options_parse(int argc, char **argv, Options *O)
     memset(O->given, 0, sizeof O->given);
     O->pair_kernel = 0;
     O->progress_every = 1.0;
+    O->kill_at = INFINITY;
     struct option opts[N_OPTS + 1];
     for (int k = 0; k < N_OPTS; k++) {
         int no_value = OPTS[k].kind == V_ACTION || OPTS[k].kind == V_FLAG;
@@ -282,6 +288,10 @@ int options_parse(int argc, char **argv, Options *O)
         case O_PROGRESS:
             O->progress_every = parse_d(OPTS[li].name, optarg);
             if (!(O->progress_every >= 0.0 && O->progress_every < 1e9)) die(EXIT_BADINPUT, "--progress-every must be in [0, 1e9) s, got %s", optarg);
+            break;
+        case O_KILL_AT:
+            O->kill_at = parse_d(OPTS[li].name, optarg);
+            if (!(isfinite(O->kill_at) && O->kill_at >= 0.0)) die(EXIT_BADINPUT, "--kill-at must be a finite time >= 0, got %s", optarg);
             break;
         case O_PKERN:
             O->pair_kernel = pair_kernel_parse(optarg);

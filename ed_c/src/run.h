@@ -24,6 +24,7 @@ typedef struct Run {
     int nb_done;
     double wall_used;                     /* wall seconds of earlier segments + this one */
     double progress_every;                /* wall seconds between progress lines (the command line's) */
+    double kill_at;                       /* --kill-at (INFINITY: never) */
     /* averaging-window speed figures */
     int64_t win_events, win_coll;
     double win_wall;

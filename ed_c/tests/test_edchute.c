@@ -1,5 +1,6 @@
 #define _POSIX_C_SOURCE 200809L
-/* C unit tests of edchute's core (run by `make test`; `--quick` for the sanitizer build). */
+/* C unit tests of edchute's core (run by `make test`; `--quick` for the sanitizer build; `--long`, run by
+   `make test-long`, gives the chute overlap check its full length). */
 #include "sim.h"
 #include "geom.h"
 #include "roots.h"
@@ -18,7 +19,7 @@
 #define IMG 1
 #endif
 
-static int quick = 0, failures = 0;
+static int quick = 0, long_run = 0, failures = 0;
 #define CHECK(cond, ...) do { if (!(cond)) { failures++; printf("  FAIL %s:%d: ", __FILE__, __LINE__); printf(__VA_ARGS__); printf("\n"); } } while (0)
 
 static double now_s(void) { struct timespec ts; clock_gettime(CLOCK_MONOTONIC, &ts); return ts.tv_sec + 1e-9 * ts.tv_nsec; }
@@ -381,7 +382,8 @@ static void ov_hook(Sim *S, int type, int i, int j, void *ctx)
 }
 static void test_chute_overlap(void)
 {
-    uint64_t nev = quick ? 100000 : 1000000;
+    /* the gravity switch at 30 % of the run, full sweeps every 10 % */
+    uint64_t nev = quick ? 100000 : long_run ? 1000000 : 300000, every = nev / 10;
     Params P;
     chute_params(&P, 12, 10, 30.0);
     Sim S;
@@ -394,9 +396,9 @@ static void test_chute_overlap(void)
     double worst_full = 0;
     while (S.n_events < nev) {
         sim_step(&S, ED_INF);
-        if (S.n_events % 100000 == 0) {
+        if (S.n_events % every == 0) {
             for (int i = 0; i < S.N; i++) if (min_pair_check(&S, i, &worst_full)) full++;
-            if (S.n_events == 300000) sim_switch_gravity(&S, 14.5);
+            if (S.n_events == 3 * every) sim_switch_gravity(&S, 14.5);
         }
     }
     double w1 = now_s();
@@ -736,9 +738,13 @@ int main(int argc, char **argv)
 {
     setvbuf(stdout, NULL, _IOLBF, 0);
     const char *only = NULL;
-    for (int k = 1; k < argc; k++) { if (!strcmp(argv[k], "--quick")) quick = 1; else only = argv[k]; }
+    for (int k = 1; k < argc; k++) {
+        if (!strcmp(argv[k], "--quick")) quick = 1;
+        else if (!strcmp(argv[k], "--long")) long_run = 1;
+        else only = argv[k];
+    }
     double w0 = now_s();
-    printf("edchute C tests%s\n", quick ? " (quick, sanitizer build)" : "");
+    printf("edchute C tests%s\n", quick ? " (quick, sanitizer build)" : long_run ? " (long)" : "");
 #define RUN(name) if (!only || !strcmp(only, #name)) test_##name()
     RUN(exit);
     RUN(calendar);
