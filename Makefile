@@ -39,7 +39,7 @@ demo: build
 # from which commit): a move of code must leave the demo the same to the bit
 demo-check:
 	@$(PY) tools/fingerprint.py $(addprefix $(or $(DEMO_OUT),out/demo)/,hard.h5 hard_dense.h5 soft_run.h5 soft.h5 continuum.h5) \
-	  --check tests/data/demo_fingerprints.json
+	  --check tests/data/demo_fingerprints/*.json
 
 # The cheap accuracy and stability maps (docs/accuracy-maps.md) and their report
 # section: about an hour on 2 cores; finished runs are reused.

@@ -43,3 +43,24 @@ def test_missing_file_is_one_line_and_exit_2(tmp_path):
     r = _run(str(tmp_path / "none.h5"), "-o", str(tmp_path / "fp.json"))
     assert r.returncode == 2 and "no such file" in r.stderr
     assert not (tmp_path / "fp.json").exists()
+
+
+def test_one_matching_set_of_several_passes_and_a_miss_names_the_closest(tmp_path):
+    """Sets per machine kind: a match with any set passes; otherwise the closest set is named
+    with the machine it was made on."""
+    x = np.linspace(0.0, 1.0, 7)
+    _write(tmp_path / "f.h5", x)
+    here, other = tmp_path / "here.json", tmp_path / "other.json"
+    assert _run(str(tmp_path / "f.h5"), "-o", str(here)).returncode == 0
+    assert json.loads(here.read_text())["_made_on"]            # the machine is recorded
+    ref = json.loads(here.read_text())
+    ref["_made_on"] = "another CPU"
+    ref["f.h5"]["profiles/v_x"] = "0" * 64
+    other.write_text(json.dumps(ref))
+    assert _run(str(tmp_path / "f.h5"), "--check", str(other), str(here)).returncode == 0
+    y = x.copy(); y[0] = 0.5
+    _write(tmp_path / "f.h5", y)
+    ref["f.h5"]["n"] = "1" * 64                                  # 'other' now misses two datasets
+    other.write_text(json.dumps(ref))
+    r = _run(str(tmp_path / "f.h5"), "--check", str(other), str(here))
+    assert r.returncode == 1 and f"closest set, {here}" in r.stdout and "1 of 2 datasets" in r.stdout

@@ -130,7 +130,7 @@ def test_until_steady_opens_the_window_at_the_first_steady_row(tmp_path):
     out = tmp_path / "us.h5"
     r = run_yade(CHUTE, [*TINY, "--spin-up-ke", "0", "--t-start", "1", "--until-steady",
                          "--steady-tol", "0.2", "--steady-z", "1e3", "--block-length", "1", "--n-blocks", "2",
-                         "--t-max", "30", "--progress-every", "0.2", "--out", str(out)], timeout=120)
+                         "--t-max", "30", "--progress-every", "0.02", "--out", str(out)], timeout=120)
     assert r.returncode == 0, r.stderr
     a, ts, t_steady, _ = assert_scan_agrees(out)
     assert a["complete"] and a["until_steady"] and a["stop_reason"] == ""

@@ -29,7 +29,7 @@ def reference(tmp_path_factory):
     """One uninterrupted run with ARGS (and progress lines, which change no data): the reference
     of the resumed runs and the --init source of the warm starts below. (path, its stderr)."""
     path = tmp_path_factory.mktemp("reference") / "ref.h5"
-    r = run_yade(CHUTE, [*ARGS, "--progress-every", "0.5", "--out", str(path)], timeout=180)
+    r = run_yade(CHUTE, [*ARGS, "--progress-every", "0.05", "--out", str(path)], timeout=180)
     assert r.returncode == 0, r.stderr
     return path, r.stderr
 

@@ -1,17 +1,24 @@
 """Fingerprints of every dataset of HDF5 files: the check that a move of code left outputs the
-same to the bit (`make demo-check` compares the demo's five files against tests/data/demo_fingerprints.json).
+same to the bit (`make demo-check` compares the demo's five files against the sets in tests/data/demo_fingerprints/).
 
   python tools/fingerprint.py FILE.h5 ... -o FP.json          write {file name: {dataset: sha256}}
-  python tools/fingerprint.py FILE.h5 ... --check FP.json     exit 1 and list every dataset that differs
+  python tools/fingerprint.py FILE.h5 ... --check FP.json [FP2.json ...]
+                                                      exit 0 if the files match one of the sets, else
+                                                      exit 1 and list what differs from the closest
 
 A dataset's fingerprint is the SHA-256 of its dtype, its shape and its bytes in C order.
 Attributes are left out: they hold provenance (commit, date, run time) that a move changes.
+A set records the machine it was made on (key "_made_on"): some profiles computed in numpy come
+out different in their last bits on another CPU kind from the same inputs and code
+(tests/data/README.md), so a set is kept per machine kind.
+
 """
 from __future__ import annotations
 
 import argparse
 import hashlib
 import json
+import platform
 import sys
 from pathlib import Path
 
@@ -40,10 +47,25 @@ def file_digests(path: str | Path) -> dict[str, str]:
     return dict(sorted(out.items()))
 
 
-def compare(ref: dict[str, dict[str, str]], new: dict[str, dict[str, str]]) -> list[str]:
-    """Lines naming every file or dataset that is missing, extra or different."""
+def machine() -> str:
+    """The CPU model and family and its widest vector extension, from /proc/cpuinfo."""
+    info: dict[str, str] = {}
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            k, _, v = line.partition(":")
+            info.setdefault(k.strip(), v.strip())
+    except OSError:
+        return platform.machine()
+    flags = info.get("flags", "").split()
+    vec = "AVX-512" if "avx512f" in flags else "AVX2" if "avx2" in flags else "no AVX2"
+    return f"{info.get('model name', platform.machine())} (family {info.get('cpu family', '?')}), {vec}"
+
+
+def compare(ref: dict, new: dict[str, dict[str, str]]) -> list[str]:
+    """Lines naming every file or dataset that is missing, extra or different (keys of `ref`
+    that start with "_" are about the set, not files)."""
     bad = []
-    for fname in sorted(set(ref) | set(new)):
+    for fname in sorted({k for k in ref if not k.startswith("_")} | set(new)):
         a, b = ref.get(fname), new.get(fname)
         if a is None or b is None:
             bad.append(f"{fname}: {'not in the reference' if a is None else 'missing'}")
@@ -60,24 +82,32 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("files", nargs="+", help="HDF5 files (keyed by file name, not path)")
     g = ap.add_mutually_exclusive_group(required=True)
     g.add_argument("-o", "--out", help="write the fingerprints to this JSON file")
-    g.add_argument("--check", help="compare with this JSON file of fingerprints")
+    g.add_argument("--check", nargs="+", metavar="FP.json",
+                   help="compare with these sets of fingerprints (one per machine kind): a match with one is a pass")
     a = ap.parse_args(argv)
     for p in a.files:
         if not Path(p).is_file():
             print(f"fingerprint: error: {p}: no such file", file=sys.stderr)
             return 2
     new = {Path(p).name: file_digests(p) for p in a.files}
-    if a.out:
-        Path(a.out).write_text(json.dumps(new, indent=1) + "\n")
-        print(f"fingerprint: {sum(map(len, new.values()))} datasets of {len(new)} files -> {a.out}")
-        return 0
-    bad = compare(json.loads(Path(a.check).read_text()), new)
     n = sum(map(len, new.values()))
-    if bad:
-        print(f"fingerprint: {len(bad)} of {n} datasets differ from {a.check}:", *bad, sep="\n  ")
-        return 1
-    print(f"fingerprint: all {n} datasets of {len(new)} files identical to {a.check}")
-    return 0
+    if a.out:
+        Path(a.out).write_text(json.dumps({"_made_on": machine(), **new}, indent=1) + "\n")
+        print(f"fingerprint: {n} datasets of {len(new)} files -> {a.out}")
+        return 0
+    results = []
+    for path in a.check:
+        ref = json.loads(Path(path).read_text())
+        diff = compare(ref, new)
+        results.append((len(diff), path, ref.get("_made_on", "a machine not recorded"), diff))
+    nbad, path, made_on, bad = min(results, key=lambda r: r[0])
+    if not bad:
+        print(f"fingerprint: all {n} datasets of {len(new)} files identical to {path} (made on {made_on}; "
+              f"this machine: {machine()})")
+        return 0
+    print(f"fingerprint: {nbad} of {n} datasets differ from the closest set, {path} (made on {made_on}; "
+          f"this machine: {machine()}):", *bad, sep="\n  ")
+    return 1
 
 
 if __name__ == "__main__":

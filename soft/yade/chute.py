@@ -90,11 +90,10 @@ class Chute(soft_chute.SoftChute):
         return {"threads": int(self.O.numThreads)}
 
     def halt(self) -> None:
-        self.O.pause()
+        """Nothing to stop: run_to_end's step loop reads failure and n_total before every step."""
 
     def end_moved(self) -> None:
-        if self.O.stopAtIter > self.n_total:  # the current O.run must stop at the new end
-            self.O.stopAtIter = self.n_total
+        """As halt: the step loop reads the new n_total."""
 
     def rearm(self) -> None:
         self.scheduler.dead, self.scheduler.iterPeriod = False, 1   # re-armed by its next call
@@ -181,7 +180,12 @@ class Chute(soft_chute.SoftChute):
         piece = max(1, min(self.ckpt_period // 10, int(round(1.0 / self.dt))))
         while O.iter < self.n_total and self.failure is None:
             boundary = min(self.n_total, (O.iter // self.ckpt_period + 1) * self.ckpt_period)
-            O.run(min(boundary, O.iter + piece) - O.iter, True)
+            # O.step(), not O.run(n, True): the latter's wait polls its thread every 40 ms or so,
+            # which idled small scenes most of the time; stepping from here is the same sequence of
+            # engine calls (the same file to the bit) and no slower on the paper's scene
+            target = min(boundary, O.iter + piece)
+            while O.iter < target and O.iter < self.n_total and self.failure is None:
+                O.step()
             # --checkpoint-wall, checked every time unit (or tenth of --checkpoint-every): a slow run (k = 2e7 at
             # divisor 140: ~0.6 time units per minute) loses minutes to a kill, not a quarter hour
             due = O.iter % self.ckpt_period == 0 or time.time() - last_ck >= self.ns.checkpoint_wall
