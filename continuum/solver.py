@@ -40,7 +40,6 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
-from fipy import CellVariable, FaceVariable, Grid1D
 from numpy.typing import NDArray
 
 from contract.bulk import surface_height
@@ -50,6 +49,7 @@ from .closures import Closure
 from .eos import density_from_pressure
 from .newton import Step, banded_step, newton
 from .pressure_grid import PressureGrid, make_grid
+from .serial_fipy import CellVariable, FaceVariable, Grid1D
 from .wall_bc import BumpyBase, JohnsonJackson1987, MeasuredBase
 
 Array = NDArray[np.float64]

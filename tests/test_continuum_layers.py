@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 PKG = Path(__file__).resolve().parents[1] / "continuum"
-ENGINE = {"closures", "eos", "wall_bc", "pressure_grid", "bulk_balance", "balances", "newton",
+ENGINE = {"closures", "eos", "wall_bc", "pressure_grid", "bulk_balance", "balances", "newton", "serial_fipy",
           "solver", "fast_residual", "continuation", "profile_io",
           # the closure and base law measured on particle profiles: physics, beside closures/wall_bc
           "calibrate", "calibration_fit", "calibration_file", "calibrated", "calibrated_base"}
