@@ -14,8 +14,16 @@ from contract.provenance import k_name
 from analysis.errors import AnalysisError
 from analysis.estimators.theory import CLOSURES
 from analysis.studies.window.search import Point, Search, grid, read_result, write_result
-from analysis.studies.window.figure import window_figure
 from analysis.studies.window.runs import HardRunner, SoftRunner, continuum_exists, engine_tag
+
+
+def window_figure(results: list[dict], png: str) -> None:
+    """analysis.studies.window.figure.window_figure, imported only when a figure is drawn: this
+    parser is built for every `python -m analysis` command, and matplotlib.pyplot is the slowest
+    import of them all."""
+    from analysis.studies.window.figure import window_figure as draw
+    draw(results, png)
+
 
 DEFAULT_HOLDUP = 9.72   # the paper's scene: 972 spheres on a 10 x 10 base
 SOFT_POSITIONS = ("lower", "centre", "upper")
