@@ -28,6 +28,7 @@ REPO = Path(__file__).resolve().parents[1]
 import numpy as np
 
 from contract import commands, physics
+from contract.provenance import cpu_flags, cpu_model
 from soft import options
 
 
@@ -71,18 +72,9 @@ def run_one(npz: str, ranks: int, steps: int, warm: int) -> dict:
 
 
 def cpu_line() -> str:
-    model = "?"
-    flags: list[str] = []
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name") and model == "?":
-                model = line.split(":", 1)[1].strip()
-            if line.startswith("flags") and not flags:
-                flags = line.split(":", 1)[1].split()
-    except OSError:
-        pass
+    flags = cpu_flags()
     ext = [f for f in ("avx2", "fma", "avx512f") if f in flags]
-    return f"{model}, {os.cpu_count()} logical CPUs, {' '.join(ext) or 'no AVX2'}; load average {os.getloadavg()[0]:.1f}"
+    return f"{cpu_model()}, {os.cpu_count()} logical CPUs, {' '.join(ext) or 'no AVX2'}; load average {os.getloadavg()[0]:.1f}"
 
 
 def main(argv=None) -> int:

@@ -29,6 +29,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 
 from contract import commands, run_file
+from contract.provenance import cpu_model
 from soft import options
 
 SCENE = ["--lx", "10", "--lz", "10", "--layers", "12"]
@@ -66,16 +67,6 @@ def measure(engine: str, args: list[str], out: Path) -> dict[str, float]:
 def rates(m: dict[str, float], which: str) -> tuple[float, float]:
     """(steps per second, time units per wall minute) over `which` seconds."""
     return m["steps"] / m[which], 60.0 * m["t"] / m[which]
-
-
-def cpu_model() -> str:
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return "?"
 
 
 def main(argv=None) -> int:

@@ -4,6 +4,7 @@ under any Python."""
 from __future__ import annotations
 
 import os
+import platform
 import subprocess
 from pathlib import Path
 
@@ -33,3 +34,36 @@ def k_name(k: float) -> str:
     """
     m, e = f"{float(k):e}".split("e")
     return f"{float(m):g}e{int(e)}"
+
+
+def _cpuinfo() -> dict[str, str]:
+    """The first value of every field of /proc/cpuinfo ({} where it cannot be read)."""
+    info: dict[str, str] = {}
+    try:
+        text = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return info
+    for line in text.splitlines():
+        key, sep, value = line.partition(":")
+        if sep:
+            info.setdefault(key.strip(), value.strip())
+    return info
+
+
+def cpu_model() -> str:
+    """The CPU's model name ('?' where unknown): what a speed figure names its machine by."""
+    return _cpuinfo().get("model name", "?")
+
+
+def cpu_flags() -> list[str]:
+    """The CPU's feature flags (avx2, fma, avx512f, ...), [] where unknown."""
+    return _cpuinfo().get("flags", "").split()
+
+
+def machine() -> str:
+    """The machine kind a bit-level result belongs to: CPU model, family and widest vector
+    extension, e.g. 'AMD EPYC (family 25), AVX2'."""
+    info = _cpuinfo()
+    flags = info.get("flags", "").split()
+    vec = "AVX-512" if "avx512f" in flags else "AVX2" if "avx2" in flags else "no AVX2"
+    return f"{info.get('model name', platform.machine())} (family {info.get('cpu family', '?')}), {vec}"

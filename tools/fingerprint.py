@@ -18,12 +18,13 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
-import platform
 import sys
 from pathlib import Path
 
 import h5py
 import numpy as np
+
+from contract.provenance import machine
 
 
 def dataset_digest(d: h5py.Dataset) -> str:
@@ -45,20 +46,6 @@ def file_digests(path: str | Path) -> dict[str, str]:
                 out[name] = dataset_digest(obj)
         f.visititems(visit)
     return dict(sorted(out.items()))
-
-
-def machine() -> str:
-    """The CPU model and family and its widest vector extension, from /proc/cpuinfo."""
-    info: dict[str, str] = {}
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            k, _, v = line.partition(":")
-            info.setdefault(k.strip(), v.strip())
-    except OSError:
-        return platform.machine()
-    flags = info.get("flags", "").split()
-    vec = "AVX-512" if "avx512f" in flags else "AVX2" if "avx2" in flags else "no AVX2"
-    return f"{info.get('model name', platform.machine())} (family {info.get('cpu family', '?')}), {vec}"
 
 
 def compare(ref: dict, new: dict[str, dict[str, str]]) -> list[str]:

@@ -89,12 +89,6 @@ class Chute(soft_chute.SoftChute):
     def engine_attrs(self) -> dict:
         return {"threads": int(self.O.numThreads)}
 
-    def halt(self) -> None:
-        """Nothing to stop: run_to_end's step loop reads failure and n_total before every step."""
-
-    def end_moved(self) -> None:
-        """As halt: the step loop reads the new n_total."""
-
     def rearm(self) -> None:
         self.scheduler.dead, self.scheduler.iterPeriod = False, 1   # re-armed by its next call
 
@@ -180,9 +174,10 @@ class Chute(soft_chute.SoftChute):
         piece = max(1, min(self.ckpt_period // 10, int(round(1.0 / self.dt))))
         while O.iter < self.n_total and self.failure is None:
             boundary = min(self.n_total, (O.iter // self.ckpt_period + 1) * self.ckpt_period)
-            # O.step(), not O.run(n, True): the latter's wait polls its thread every 40 ms or so,
+            # O.step(), not O.run(n, True): the latter's wait polls its thread at a fixed interval,
             # which idled small scenes most of the time; stepping from here is the same sequence of
-            # engine calls (the same file to the bit) and no slower on the paper's scene
+            # engine calls (the same file to the bit) and no slower on the paper's scene. It reads
+            # failure and n_total before every step, so halt() and end_moved() need do nothing here
             target = min(boundary, O.iter + piece)
             while O.iter < target and O.iter < self.n_total and self.failure is None:
                 O.step()
