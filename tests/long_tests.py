@@ -15,6 +15,8 @@ LONG_TESTS = {
     "test_yade_chute_resume.py::test_continue_takes_the_same_init_file_however_spelled",
     # edchute's until-steady protocol on a whole run to its second window
     "test_edchute_protocol.py::test_a_window_that_fails_its_check_is_dropped",
+    # edchute's collapse on the default base, until its event rate exceeds the limit (millions of events)
+    "test_edchute.py::test_collapse_by_the_event_rate_stops_with_valid_file",
     # nine 130-unit LAMMPS chutes, one of them on two MPI ranks
     "test_lammps_ranks.py::test_one_and_two_ranks_give_the_same_profiles",
 }

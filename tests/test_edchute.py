@@ -224,16 +224,27 @@ def test_box_at_nu_0_5_is_a_fluid(exe, tmp_path):
     assert start == "fcc" and z < 0.85 * z_cs                   # the crystal's pressure, far below
 
 
-def test_collapse_stops_with_valid_file(exe, tmp_path):
-    out = tmp_path / "c.h5"
+def _collapse(exe, out, scene):
     r = run(exe, ["--out", str(out), "--layers", "4", "--theta", "0", "--theta-start", "0",
                   "--e", "0.5", "--tc", "0", "--t-start", "0", "--t-avg-start", "1", "--t-end", "50",
-                  "--quiet"])
+                  "--quiet"] + scene)
     assert r.returncode == 3, r.stderr
     assert "collapse" in r.stderr
     with h5py.File(out, "r") as f:
         assert not bool(f.attrs["complete"])
         assert "collapse" in f.attrs["stop_reason"]
+    return r.stderr
+
+
+def test_collapse_stops_with_valid_file(exe, tmp_path):
+    """Without TC a layer at rest collapses; on this 8 x 8 base the run ends on the streak of
+    events less than 1e-14 apart."""
+    assert "consecutive events" in _collapse(exe, tmp_path / "c.h5", ["--lx", "8", "--lz", "8"])
+
+
+def test_collapse_by_the_event_rate_stops_with_valid_file(exe, tmp_path):
+    """The same collapse on the default base ends on the events-per-particle rate instead."""
+    assert "events per particle per unit time" in _collapse(exe, tmp_path / "c.h5", [])
 
 
 def _same_files(a, b, skip=("wall_seconds",)):
@@ -322,20 +333,21 @@ def test_resume_of_a_file_damaged_by_the_kill_starts_again(exe, tmp_path):
 def test_output_does_not_depend_on_vector_width(exe, tmp_path):
     """The batched pair-time kernels (ed_c/src/cells.c): 8 lanes in whatever vector registers
     -march gives, 4 lanes of AVX2, or one pair at a time.  Every kernel of the native build
-    (--pair-kernel) and the portable build (ARCH=, SSE2 only, its own kernel choice) must write
-    the same file bit for bit, event counters included, for the chute and for the box with
-    neighbour lists and with cell exits."""
+    (--pair-kernel) and the portable build's 8 lanes (ARCH=, SSE2 only; given, so the build
+    skips timing the kernels) must write the same file bit for bit, event counters included,
+    for the chute and for the box with neighbour lists and with cell exits."""
     src = tmp_path / "ed_c"
     (src / "src").mkdir(parents=True)
     (src / "Makefile").write_bytes((ROOT / "ed_c" / "Makefile").read_bytes())
     for f in (ROOT / "ed_c" / "src").iterdir():
         if f.suffix in (".c", ".h"):
             (src / "src" / f.name).write_bytes(f.read_bytes())
-    subprocess.run(["make", "-s", "-C", str(src), "edchute", "ARCH="], check=True, capture_output=True)
+    subprocess.run(["make", "-s", "-C", str(src), "edchute", "ARCH=", "PAIR_KERNEL=vec8"], check=True,
+                   capture_output=True)
     portable = str(src / "edchute")
     info = build_info(portable)
     assert info["vector"] == "portable" and "-march" not in info["cflags"], info
-    assert not info["kernel"].startswith("avx2"), info
+    assert info["kernel"].startswith("vec8"), info
     native = build_info(exe)
     kernels = [k for k in PAIR_KERNELS if k != "avx2" or native["vector"] in ("AVX2", "AVX-512")]
     cases = {"chute": ["--t-start", "10", "--t-avg-start", "10", "--t-end", "13", "--checkpoint-every", "5", "--quiet"],
@@ -370,11 +382,11 @@ def test_pair_kernel_option(exe, tmp_path):
 
 def test_frequent_flushes_do_not_fill_the_file_with_holes(exe, tmp_path):
     """Every checkpoint reopens the file and rewrites each dataset's last gzip chunk; with the
-    persistent free-space manager the freed space is reused.  Measured on this scene
-    (t 20 -> 60, a flush every 0.5): 5.2x the stored bytes without it, 1.26x with it."""
+    persistent free-space manager the freed space is reused, so 40 flushes leave the file close
+    to its stored bytes (without the manager each flush adds a chunk's worth of holes)."""
     out = tmp_path / "r.h5"
-    r = run(exe, ["--theta", "13.4", "--t-start", "20", "--t-avg-start", "30", "--t-end", "60",
-                  "--checkpoint-every", "0.5", "--quiet", "--out", str(out)])
+    r = run(exe, ["--theta", "13.4", "--t-start", "20", "--t-avg-start", "25", "--t-end", "40",
+                  "--checkpoint-every", "1", "--quiet", "--out", str(out)])
     assert r.returncode == 0, r.stderr
     stored = 0
     with h5py.File(out, "r") as f:

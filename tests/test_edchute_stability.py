@@ -7,7 +7,6 @@ import math
 import signal
 import struct
 import subprocess
-import time
 from pathlib import Path
 
 import h5py
@@ -23,8 +22,9 @@ SMALL = ["--layers", "4", "--lx", "5", "--lz", "5", "--quiet"]
 # row (y >= 9) fills a column (9 spheres) near t ~ 60-100; no steady check before t_end
 FLY = ["--layers", "3", "--lx", "4", "--lz", "4", "--theta", "30", "--e", "1", "--tc", "0",
        "--t-start", "5", "--t-avg-start", "5", "--t-end", "100", "--steady-window", "1000",
-       "--checkpoint-every", "1", "--quiet"]
+       "--checkpoint-every", "5", "--quiet"]
 ROWS0 = 10          # ceil(2.5 * 3) + 2, the grid's initial rows in y for FLY
+KILL_AT = 80        # the checkpoints from t = 60 on hold the grown grid
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -94,25 +94,12 @@ def test_spheres_above_the_grid_grow_it(tmp_path):
     assert a["max_overlap"] < 1e-9
     assert prof.timeseries["ke_per_particle"][-1] > 300
     finite_file(full)
-    # stopped by SIGTERM (between events, so never inside a flush) after a checkpoint of the grown
-    # grid, the resumed run writes the same file
+    # killed (--kill-at, SIGKILL) after a checkpoint of the grown grid, the resumed run writes the
+    # same file
     part = tmp_path / "part.h5"
-    ck = Path(str(part) + ".ckpt")
-    p = subprocess.Popen([EXE, "--out", str(part)] + FLY, stderr=subprocess.PIPE)
-    deadline = time.time() + 60
-    grown = False
-    while time.time() < deadline and p.poll() is None:
-        try:
-            grown = ck.exists() and ckpt_rows(ck, 16) > ROWS0
-        except (OSError, struct.error):
-            grown = False
-        if grown:
-            break
-        time.sleep(0.005)
-    p.send_signal(signal.SIGTERM)
-    p.wait()
-    if not grown or p.returncode != 5:
-        pytest.skip("the run ended before a checkpoint of the grown grid could be caught")
+    r = run(["--out", part, "--kill-at", KILL_AT] + FLY)
+    assert r.returncode == -signal.SIGKILL, r.stderr
+    assert ckpt_rows(Path(str(part) + ".ckpt"), 16) > ROWS0
     r = run(["--out", part, "--resume", "--quiet"])
     assert r.returncode == 0, r.stderr
     with h5py.File(full, "r") as fa, h5py.File(part, "r") as fb:
