@@ -45,6 +45,24 @@ def smk() -> list[str]:
     return _snakemake_cmd()
 
 
+@pytest.fixture(scope="module")
+def dry(smk, tmp_path_factory):
+    """dry(config, *extra, hide=()): a dry run (`-n --cores 2 --printshellcmds`) of `config` with
+    `extra` arguments, LAMMPS and/or YADE hidden (_hidden); the tests that ask the same plan share
+    one run, made once in a folder of its own."""
+    made: dict = {}
+
+    def run(config: str, *extra: str, hide: tuple[str, ...] = ()) -> subprocess.CompletedProcess:
+        key = (config, extra, hide)
+        if key not in made:
+            where = tmp_path_factory.mktemp("dry")
+            env = _hidden(where, lammps="lammps" in hide, yade="yade" in hide) if hide else None
+            made[key] = _run(smk + _base(config, where) + ["-n", "--cores", "2", "--printshellcmds", *extra],
+                             timeout=120, env=env)
+        return made[key]
+    return run
+
+
 # the config files each make target gives (the Makefile): the whole study layers the thick layers on
 CONFIG_FILES = {"default": ["default", "thick"], "cross": ["core", "cross"]}
 
@@ -102,8 +120,8 @@ def _engine_line(text: str) -> str:
 
 # -- (a) ---------------------------------------------------------------------------------------
 
-def test_dry_run_default_plans_every_step(smk, tmp_path):
-    r = _run(smk + _base("default", tmp_path) + ["-n", "--cores", "2"], timeout=120)
+def test_dry_run_default_plans_every_step(dry):
+    r = dry("default")
     assert r.returncode == 0, r.stdout + r.stderr
     stats = _job_stats(r.stdout + r.stderr)
     # soft_engine: auto, the engine it says; its files carry its tag, its folder its name
@@ -129,8 +147,8 @@ def test_dry_run_default_plans_every_step(smk, tmp_path):
 
 
 @pytest.mark.parametrize("config,n_soft,n_profiles", [("quick", 1, 3), ("tiny", 1, 3), ("core", 4, 6), ("cross", 7, 9)])
-def test_dry_run_other_configs(smk, tmp_path, config, n_soft, n_profiles):
-    r = _run(smk + _base(config, tmp_path) + ["-n", "--cores", "2"], timeout=120)
+def test_dry_run_other_configs(dry, config, n_soft, n_profiles):
+    r = dry(config)
     assert r.returncode == 0, r.stdout + r.stderr
     stats = _job_stats(r.stdout + r.stderr)
     assert stats.get("soft_window") == n_soft and stats.get("report") == 1, stats
@@ -138,11 +156,10 @@ def test_dry_run_other_configs(smk, tmp_path, config, n_soft, n_profiles):
     assert stats.get("soft_profile") == n_profiles, stats
 
 
-def test_dry_run_on_lammps_with_yade_beside_it(smk, tmp_path):
+def test_dry_run_on_lammps_with_yade_beside_it(dry):
     """soft_engine lammps: every soft step runs the LAMMPS chute into "_lammps" files; with
     cross_engine, YADE runs at the centre of the k it names and the report gets both."""
-    r = _run(smk + _base("cross", tmp_path) + ["-n", "--cores", "2", "--printshellcmds", "--config",
-                                              "soft_engine=lammps"], timeout=120)
+    r = dry("cross", "--config", "soft_engine=lammps")
     out = r.stdout + r.stderr
     assert r.returncode == 0, out
     stats = _job_stats(out)
@@ -151,7 +168,7 @@ def test_dry_run_on_lammps_with_yade_beside_it(smk, tmp_path):
     assert "window_soft_k2e6.json" in out and "window_soft_k2e7.json" in out and "window_soft_k2e4.json" not in out
     assert "--engine lammps --k 2e7" in out and "--engine yade --k 2e5" in out
     assert "accuracy engines --soft" in out and "soft_k2e6_centre" in out
-    r = _run(smk + _base("core", tmp_path) + ["-n", "--config", "soft_engine=liggghts"], timeout=120)
+    r = dry("core", "--config", "soft_engine=liggghts")
     assert r.returncode != 0 and "soft_engine must be one of auto, yade, lammps" in r.stdout + r.stderr
 
 
@@ -299,10 +316,9 @@ def test_slurm_profile_parses(tmp_path):
     assert re.search(r"wildcards: k=2e7, div=140\n(?:.*\n){0,3}\s*resources:.*runtime=391\b", log), log[-3000:]
 
 
-def test_a_cross_engine_step_at_the_centre_takes_one_core(smk, tmp_path):
+def test_a_cross_engine_step_at_the_centre_takes_one_core(dry):
     """The other engine runs one position: its window step must not hold both cores."""
-    r = _run(smk + _base("cross", tmp_path) + ["-n", "--cores", "2", "--printshellcmds", "--config", "soft_engine=lammps"],
-             timeout=120)
+    r = dry("cross", "--config", "soft_engine=lammps")
     out = r.stdout + r.stderr
     assert r.returncode == 0, out
     m = re.search(r"--engine yade --k 2e5 .*?--jobs (\d+) --positions (\w+(?: \w+)*)", out)
@@ -374,62 +390,66 @@ def _installed(engine: str):
 
 
 @pytest.mark.parametrize("config,folder", [("quick", "study-quick"), ("core", "study-core")])
-def test_dry_run_engine_auto_takes_lammps_and_says_so(smk, tmp_path, config, folder):
+def test_dry_run_engine_auto_takes_lammps_and_says_so(dry, config, folder):
     _installed("lammps")
     _installed("yade")   # core's cross-check runs YADE beside it
-    r = _run(smk + _base(config, tmp_path) + ["-n", "--cores", "2"], timeout=120)
+    r = dry(config)
     out = r.stdout + r.stderr
     assert r.returncode == 0, out
     assert _engine_line(out) == "soft engine: lammps (the faster one installed; soft_engine: yade to choose YADE)"
     assert f"out/{folder}-lammps/window/window_soft_lammps_k2e5.json" in out and f"out/{folder}/" not in out
 
 
-def test_dry_run_engine_auto_without_lammps_takes_yade(smk, tmp_path):
+def test_dry_run_engine_auto_without_lammps_takes_yade(dry):
     _installed("yade")
-    r = _run(smk + _base("quick", tmp_path) + ["-n", "--cores", "2"], timeout=120, env=_hidden(tmp_path, lammps=True))
+    r = dry("quick", hide=("lammps",))
     out = r.stdout + r.stderr
     assert r.returncode == 0, out
     assert _engine_line(out).startswith("soft engine: yade (the one installed; LAMMPS")
     assert "out/study-quick-yade/window/window_soft_k2e5.json" in out and "_lammps" not in out
     # the core study's cross-check (cross.yaml) would need LAMMPS: refused before anything runs
-    r = _run(smk + _base("cross", tmp_path) + ["-n"], timeout=120, env=_hidden(tmp_path / "b", lammps=True))
+    r = dry("cross", hide=("lammps",))
     assert r.returncode != 0 and "cross_engine runs lammps beside yade, and lammps is not installed" in r.stdout + r.stderr
 
 
-def test_dry_run_engine_auto_without_yade_takes_lammps(smk, tmp_path):
+def test_dry_run_engine_auto_without_yade_takes_lammps(dry):
     _installed("lammps")
-    r = _run(smk + _base("quick", tmp_path) + ["-n", "--cores", "2"], timeout=120, env=_hidden(tmp_path, yade=True))
+    r = dry("quick", hide=("yade",))
     out = r.stdout + r.stderr
     assert r.returncode == 0, out
     assert _engine_line(out).startswith("soft engine: lammps (the faster one installed")
     assert "out/study-quick-lammps/window/window_soft_lammps_k2e5.json" in out
 
 
-def test_dry_run_engine_auto_with_neither_stops_naming_both(smk, tmp_path):
-    r = _run(smk + _base("quick", tmp_path) + ["-n"], timeout=120, env=_hidden(tmp_path, lammps=True, yade=True))
+def test_dry_run_engine_auto_with_neither_stops_naming_both(dry):
+    r = dry("quick", hide=("lammps", "yade"))
     out = r.stdout + r.stderr
     assert r.returncode != 0 and "neither LAMMPS" in out and "nor YADE" in out, out[-2000:]
     assert not [ln for ln in out.splitlines() if ln.startswith("soft engine: ")]
 
 
 @pytest.mark.parametrize("engine", commands.SOFT_ENGINES)
-def test_dry_run_engine_named_names_its_folder(smk, tmp_path, engine):
-    """A named engine needs no probe and names the folder too; `out` without {soft_engine} is kept."""
-    r = _run(smk + _base("quick", tmp_path) + ["-n", "--config", f"soft_engine={engine}"], timeout=120)
+def test_dry_run_engine_named_names_its_folder(dry, engine):
+    """A named engine needs no probe and names the folder too."""
+    r = dry("quick", "--config", f"soft_engine={engine}")
     out = r.stdout + r.stderr
     assert r.returncode == 0, out
     assert _engine_line(out).startswith(f"soft engine: {engine} (soft_engine: {engine};")
     assert f"out/study-quick-{engine}/window/window_hard.json" in out
-    r = _run(smk + _base("quick", tmp_path) + ["-n", "--config", f"soft_engine={engine}", "out=mine"], timeout=120)
-    assert r.returncode == 0 and "mine/window/window_hard.json" in r.stdout + r.stderr
 
 
-def test_runtime_estimates_per_engine(smk, tmp_path):
+def test_an_out_without_the_engine_is_kept(dry):
+    """`out` without {soft_engine} is taken as given (it does not depend on which engine)."""
+    r = dry("quick", "--config", "soft_engine=yade", "out=mine")
+    out = r.stdout + r.stderr
+    assert r.returncode == 0 and "mine/window/window_hard.json" in out and "study-quick" not in out, out[-2000:]
+
+
+def test_runtime_estimates_per_engine(dry):
     """Each soft step's runtime is its own engine's: soft.tau_per_min[engine] (default.yaml)."""
     runs = {}
     for engine in commands.SOFT_ENGINES:
-        r = _run(smk + _base("default", tmp_path) + ["-n", "--cores", "2", "--config", f"soft_engine={engine}"],
-                 timeout=120)
+        r = dry("default", "--config", f"soft_engine={engine}")
         assert r.returncode == 0, r.stdout + r.stderr
         runs[engine] = _jobs(r.stdout + r.stderr)
     y, lam = runs["yade"], runs["lammps"]
@@ -449,18 +469,17 @@ def test_runtime_estimates_per_engine(smk, tmp_path):
         assert _runtime(lam, "acc_soft_dt_run", k=k, div=div) == l_min
 
 
-def test_runtime_of_the_cross_engine_step_is_its_engine(smk, tmp_path):
+def test_runtime_of_the_cross_engine_step_is_its_engine(dry):
     """core.yaml + cross.yaml on LAMMPS with YADE beside it at 2e5: the YADE step gets YADE's estimate."""
-    r = _run(smk + _base("cross", tmp_path) + ["-n", "--cores", "2", "--config", "soft_engine=lammps"], timeout=120)
+    r = dry("cross", "--config", "soft_engine=lammps")
     assert r.returncode == 0, r.stdout + r.stderr
     jobs = _jobs(r.stdout + r.stderr)
     assert _runtime(jobs, "soft_window", tag="_", k="2e5") == 16           # 1 x 400 / 40 x 1.5 = 15
     assert _runtime(jobs, "soft_window", tag="_lammps_", k="2e5") == 7     # 2 x 400 / 185 x 1.5 = 6.5
 
 
-def test_engine_rates_in_the_old_form_are_refused(smk, tmp_path):
-    r = _run(smk + _base("quick", tmp_path) + ["-n", "--config", "soft_engine=yade",
-                                              'soft={"k": ["2e5"], "tau_per_min": {"2e5": 40}}'], timeout=120)
+def test_engine_rates_in_the_old_form_are_refused(dry):
+    r = dry("quick", "--config", "soft_engine=yade", 'soft={"k": ["2e5"], "tau_per_min": {"2e5": 40}}')
     assert r.returncode != 0 and "soft.tau_per_min is per engine" in r.stdout + r.stderr
 
 
@@ -479,12 +498,11 @@ def test_engine_of_the_make_targets_folder(tmp_path):
 # -- (f) the error budget: each k's divisor and window planned from the maps ------------------------
 
 
-def test_core_plans_its_soft_runs_from_the_maps(smk, tmp_path):
+def test_core_plans_its_soft_runs_from_the_maps(dry):
     """core.yaml states an error target: every soft window step waits for the plan and takes its
     k's planned options; the plan waits for the averaging map and the study engine's binary map,
     whose k include every soft k; the core has no cross-check unless cross.yaml is given."""
-    r = _run(smk + _base("core", tmp_path) + ["-n", "--cores", "2", "--printshellcmds", "--config",
-                                             "soft_engine=lammps"], timeout=120)
+    r = dry("core", "--config", "soft_engine=lammps")
     out = r.stdout + r.stderr
     assert r.returncode == 0, out
     stats = _job_stats(out)
@@ -497,10 +515,9 @@ def test_core_plans_its_soft_runs_from_the_maps(smk, tmp_path):
         assert f"soft_plan.json per_k {k} run_args" in out, k
 
 
-def test_an_error_target_with_fixed_counts_is_refused(smk, tmp_path):
-    r = _run(smk + _base("core", tmp_path) + ["-n", "--config", "soft_engine=lammps",
-                                             'soft={"k": ["2e5"], "error_target": 2, "run_args": "--block-length 40"}'],
-             timeout=120)
+def test_an_error_target_with_fixed_counts_is_refused(dry):
+    r = dry("core", "--config", "soft_engine=lammps",
+            'soft={"k": ["2e5"], "error_target": 2, "run_args": "--block-length 40"}')
     assert r.returncode != 0 and "soft.run_args sets --block-length, which soft.error_target plans" in r.stdout + r.stderr
 
 
