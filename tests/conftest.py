@@ -77,6 +77,35 @@ def soft_run_file(tmp_path_factory) -> Path:
     return out
 
 
+# -- the report's fixture files and the reports built from them (read-only: a test that changes a
+# report copies it first) -------------------------------------------------------------------------
+@pytest.fixture(scope="session")
+def report_inputs(tmp_path_factory) -> list[Path]:
+    """The four small profile files of tests/data/make_fixtures.py (hard, soft 2e5 and 2e6,
+    continuum), made once per test process."""
+    import sys
+    sys.path.insert(0, str(REPO / "tests" / "data"))
+    from make_fixtures import make_fixtures
+    return make_fixtures(tmp_path_factory.mktemp("report_inputs"))
+
+
+@pytest.fixture(scope="session")
+def full_report(report_inputs, tmp_path_factory) -> tuple[Path, list[str]]:
+    """The report of all four inputs, MSD fit window (0.2, 1.0): (its folder, its section ids)."""
+    from analysis.report.build import build_report
+    out = tmp_path_factory.mktemp("full_report") / "rep"
+    return out, build_report([str(p) for p in report_inputs], str(out), (0.2, 1.0))
+
+
+@pytest.fixture(scope="session")
+def one_input_report(report_inputs, tmp_path_factory) -> Path:
+    """The report of the soft 2e5 input alone (the sections without their data): its folder."""
+    from analysis.report.build import build_report
+    out = tmp_path_factory.mktemp("one_input_report") / "rep"
+    build_report([str(report_inputs[1])], str(out), (0.2, 1.0))
+    return out
+
+
 # -- running in parallel (pytest-xdist, `make test`) ----------------------------------------------
 # A module whose tests share a module- or session-scoped fixture of its own (one tiny study, one
 # YADE reference run, one edchute run) runs on one worker, so that the fixture is made once; and

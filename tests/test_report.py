@@ -2,7 +2,6 @@
 and its sections in analysis/report/sections/)."""
 
 import re
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -10,15 +9,12 @@ import pytest
 
 from analysis.report.build import FIGURE_IDS, build_report
 
-sys.path.insert(0, str(Path(__file__).resolve().parent / "data"))
-from make_fixtures import make_fixtures  # noqa: E402
-
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
 @pytest.fixture(scope="module")
-def fixtures(tmp_path_factory):
-    return make_fixtures(tmp_path_factory.mktemp("fixtures"))
+def fixtures(report_inputs):
+    return report_inputs
 
 
 def sections(html: str) -> dict[str, str]:
@@ -26,9 +22,8 @@ def sections(html: str) -> dict[str, str]:
     return dict(parts)
 
 
-def test_full_report_has_every_figure(fixtures, tmp_path):
-    out = tmp_path / "rep"
-    ids = build_report([str(p) for p in fixtures], str(out), (0.2, 1.0))
+def test_full_report_has_every_figure(fixtures, full_report):
+    out, ids = full_report
     assert set(ids) == set(FIGURE_IDS)
     html = (out / "index.html").read_text(encoding="utf-8")
     secs = sections(html)
@@ -56,10 +51,8 @@ def test_full_report_has_every_figure(fixtures, tmp_path):
     assert "fixture" in html
 
 
-def test_missing_inputs_are_noted(fixtures, tmp_path):
-    out = tmp_path / "rep1"
-    build_report([str(fixtures[1])], str(out), (0.2, 1.0))
-    secs = sections((out / "index.html").read_text(encoding="utf-8"))
+def test_missing_inputs_are_noted(one_input_report):
+    secs = sections((one_input_report / "index.html").read_text(encoding="utf-8"))
     assert "No input" in secs["fig05_contacts_vs_k"] and "two or more stiffnesses" in secs["fig05_contacts_vs_k"]
     assert "No input" in secs["continuum_vs_particles"]
     assert "<img" in secs["fig06_vx"]

@@ -2,25 +2,19 @@
 loads, no local link is broken, and the first screen is kept as a screenshot."""
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent / "data"))
-from make_fixtures import make_fixtures  # noqa: E402
-
-from analysis.report.build import build_report
 from analysis.report.browser import broken_links, check_report, find_browser
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory):
-    files = make_fixtures(tmp_path_factory.mktemp("fixtures"))
+def report(full_report, tmp_path_factory):
+    """A copy of the full report (the browser check writes its screenshot into the folder)."""
+    import shutil
     out = tmp_path_factory.mktemp("rep") / "report"
-    build_report([str(f) for f in files], str(out))
+    shutil.copytree(full_report[0], out)
     return out
 
 

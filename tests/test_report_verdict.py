@@ -2,7 +2,6 @@
 section opens with its figure, then its verdict (analysis/report/section.py)."""
 
 import shutil
-import sys
 from html.parser import HTMLParser
 from pathlib import Path
 
@@ -14,8 +13,6 @@ from contract.bulk import deviation
 from analysis.report.build import build_report
 from analysis.report.verdict import agreement, summary
 
-sys.path.insert(0, str(Path(__file__).resolve().parent / "data"))
-from make_fixtures import make_fixtures  # noqa: E402
 
 H = 12.0                                   # surface height: bulk is 2 ≤ y ≤ 10
 Y = np.linspace(0.05, 11.95, 120)
@@ -116,8 +113,8 @@ def layout(html: str) -> list[dict]:
 
 
 @pytest.fixture(scope="module")
-def fixtures(tmp_path_factory):
-    return make_fixtures(tmp_path_factory.mktemp("fx"))
+def fixtures(report_inputs):
+    return report_inputs
 
 
 def test_every_section_opens_with_its_figure_then_its_verdict(fixtures, tmp_path):
@@ -140,10 +137,8 @@ def test_every_section_opens_with_its_figure_then_its_verdict(fixtures, tmp_path
         assert h.get("img") and (out / h["img"]).is_file(), h["title"]
 
 
-def test_a_section_without_data_says_so_in_its_verdict_line(fixtures, tmp_path):
-    out = tmp_path / "rep1"
-    build_report([str(fixtures[1])], str(out), (0.2, 1.0))
-    html = (out / "index.html").read_text(encoding="utf-8")
+def test_a_section_without_data_says_so_in_its_verdict_line(one_input_report):
+    html = (one_input_report / "index.html").read_text(encoding="utf-8")
     heads = {h["title"]: h for h in layout(html)}
     for title in ("Fig. 5 — contacts per unit volume against stiffness",
                   "Continuum solution against the particle profiles"):
