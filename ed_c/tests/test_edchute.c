@@ -383,7 +383,7 @@ static void ov_hook(Sim *S, int type, int i, int j, void *ctx)
 static void test_chute_overlap(void)
 {
     /* the gravity switch at 30 % of the run, full sweeps every 10 % */
-    uint64_t nev = quick ? 100000 : long_run ? 1000000 : 300000, every = nev / 10;
+    uint64_t nev = quick ? 30000 : long_run ? 1000000 : 300000, every = nev / 10;
     Params P;
     chute_params(&P, 12, 10, 30.0);
     Sim S;
