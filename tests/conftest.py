@@ -79,6 +79,9 @@ def soft_run_file(tmp_path_factory) -> Path:
 
 # -- the report's fixture files and the reports built from them (read-only: a test that changes a
 # report copies it first) -------------------------------------------------------------------------
+REPORT_FIXTURES = {"report_inputs", "full_report", "one_input_report"}
+
+
 @pytest.fixture(scope="session")
 def report_inputs(tmp_path_factory) -> list[Path]:
     """The four small profile files of tests/data/make_fixtures.py (hard, soft 2e5 and 2e6,
@@ -127,10 +130,14 @@ def _shares_a_module_fixture(item) -> bool:
 @pytest.hookimpl(tryfirst=True)   # before xdist's own hook, which reads the groups
 def pytest_collection_modifyitems(config, items):
     from long_tests import LONG_TESTS
+    # the modules that read the report fixtures run on one worker, which makes them once
+    reporting = {it.path.name for it in items if set(getattr(it, "fixturenames", ())) & REPORT_FIXTURES}
     for item in items:
         if f"{item.path.name}::{getattr(item, 'originalname', item.name)}" in LONG_TESTS:
             item.add_marker(pytest.mark.long)
-        if _shares_a_module_fixture(item) or item.path.name == "test_yade_chute_resume.py":
+        if item.path.name in reporting:
+            item.add_marker(pytest.mark.xdist_group("report"))
+        elif _shares_a_module_fixture(item) or item.path.name == "test_yade_chute_resume.py":
             item.add_marker(pytest.mark.xdist_group(item.path.name))
     rank = {name: i for i, name in enumerate(SLOW_FIRST)}
     items.sort(key=lambda it: rank.get(it.path.name, len(rank)))   # stable: the rest keep their order

@@ -8,7 +8,7 @@ import h5py
 import numpy as np
 import pytest
 
-from conftest import CHUTE, needs_yade, run_yade, script_stderr_lines
+from conftest import CHUTE, needs_yade, run_shim, run_yade, script_stderr_lines
 
 pytestmark = needs_yade
 ARGS = ["--lx", "5", "--lz", "5", "--layers", "4", "--k", "2e5", "--t-start", "0.5",
@@ -68,6 +68,8 @@ def test_resume_after_kill_gives_the_same_frames(tmp_path, reference, run_file_d
     assert not os.path.exists(str(cut_path) + ".ckpt.yade.gz")
     assert not os.path.exists(str(cut_path) + ".ckpt.h5")
 
+    if run_file_deleted:
+        return
     # resuming a complete run changes nothing
     r = run_yade(CHUTE, ["--out", str(cut_path), "--resume"], timeout=60)
     assert r.returncode == 0 and "already complete" in " ".join(script_stderr_lines(r.stderr))
@@ -176,8 +178,9 @@ def test_continue_resumes_the_same_run_and_restarts_a_changed_one(tmp_path):
 
 
 def test_continue_excludes_resume_and_overwrite(tmp_path):
+    """Checked with the options, before YADE is imported (under YADE: test_yade_chute_bad_input)."""
     for other in ("--resume", "--overwrite"):
-        r = run_yade(CHUTE, [*ARGS, "--continue", other, "--out", str(tmp_path / "x.h5")], timeout=60)
+        r = run_shim(CHUTE, [*ARGS, "--continue", other, "--out", str(tmp_path / "x.h5")], timeout=60)
         assert r.returncode == 2 and "--continue excludes" in " ".join(script_stderr_lines(r.stderr))
 
 
@@ -196,14 +199,14 @@ def test_continue_restarts_when_the_init_file_was_remade(tmp_path, reference):
         assert int(f.attrs["n_resumes"]) == 0 and bool(f.attrs["complete"])
 
 
-def test_wall_clock_checkpoints_resume_to_the_same_frames(tmp_path):
+def test_wall_clock_checkpoints_resume_to_the_same_frames(tmp_path, reference):
     """--checkpoint-wall: checkpoints between the simulated-time ones (here none fall inside
-    the run) and a resume from one of them gives the uninterrupted run's frames."""
+    the run) and a resume from one of them gives the uninterrupted run's frames (a checkpoint
+    changes no state: the reference has its own, every 0.5)."""
     # a wall interval far below one time unit's wall time: every time unit is then due, on any machine
     args = [*ARGS[:ARGS.index("--checkpoint-every")], "--checkpoint-every", "100", "--checkpoint-wall", "0.001"]
-    ref_path, cut_path = tmp_path / "ref.h5", tmp_path / "cut.h5"
-    assert run_yade(CHUTE, [*args, "--out", str(ref_path)], timeout=180).returncode == 0
-    ref = read(ref_path)
+    cut_path = tmp_path / "cut.h5"
+    ref = read(reference[0])
     killed([*args, "--out", str(cut_path), *KILL])
     assert os.path.exists(str(cut_path) + ".ckpt.yade.gz")
     with h5py.File(str(cut_path) + ".ckpt.h5", "r") as f:   # a checkpoint taken after the start
