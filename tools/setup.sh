@@ -14,7 +14,11 @@ if [ ${#missing[@]} -gt 0 ]; then
   SUDO=""; [ "$(id -u)" = 0 ] || SUDO=sudo
   echo "setup: installing Debian packages: ${missing[*]}" >&2
   $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}" >/dev/null
+  # without the recommended packages (documentation, examples, desktop services: about 185
+  # packages that nothing here uses) and without a sync after every file dpkg unpacks, which on a
+  # VM's disk is most of the install's time (docs/validation/test-time.md)
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends \
+    -o Dpkg::Options::=--force-unsafe-io "${missing[@]}" >/dev/null
 fi
 if [ ! -x .venv/bin/python ]; then
   echo "setup: creating .venv from /usr/bin/python3 (with Debian's site-packages)" >&2
