@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Installs what bumpychute needs on a Debian 12 machine; idempotent and quiet when already done.
 # Debian packages: YADE and LAMMPS (both run on Debian's /usr/bin/python3; LAMMPS's python module needs
-# liblammps-dev for liblammps.so), HDF5 for C, Debian's numerical Python.
+# liblammps-dev for liblammps.so), HDF5 for C, Debian's numerical Python, and python3-wheel for the
+# editable install of the project below (pip builds it without isolation).
 # A venv .venv with --system-site-packages so the same numpy/h5py serve YADE, pytest and analysis.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-PKGS="yade libhdf5-dev pkg-config gcc make python3-numpy python3-scipy python3-h5py python3-matplotlib python3-pytest python3-pytest-xdist python3-venv chromium python3-lammps liblammps-dev python3-mpi4py openmpi-bin"
+PKGS="yade libhdf5-dev pkg-config gcc make python3-numpy python3-wheel python3-scipy python3-h5py python3-matplotlib python3-pytest python3-pytest-xdist python3-venv chromium python3-lammps liblammps-dev python3-mpi4py openmpi-bin"
 missing=()
 for p in $PKGS; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
