@@ -15,6 +15,7 @@ limit_damping drops a tensile total normal force, as YADE's law clips it.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,6 +52,11 @@ def new_instance(ranks=None):
     args = ["-screen", "none", "-log", "none", "-nocite"]
     if ranks is not None and ranks.several:
         return lammps.lammps(cmdargs=args, comm=ranks.comm)
+    # liblammps is built with MPI, so a serial instance initialises MPI as a singleton, and Open MPI
+    # forks an orted daemon for it unless the singleton is isolated; nothing here spawns processes
+    # (--ranks starts its ranks with mpirun), so the daemon would only cost start-up time. No
+    # effect if MPI is already initialised or another MPI is installed.
+    os.environ.setdefault("OMPI_MCA_ess_singleton_isolated", "1")
     return lammps.lammps(cmdargs=args)
 
 
